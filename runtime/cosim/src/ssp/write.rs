@@ -114,11 +114,7 @@ pub fn write(
         _ => Path::new("."),
     };
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let file = tempfile::Builder::new()
-        .prefix(".pamsim-")
-        .suffix(".ssp.part")
-        .tempfile_in(dir)
-        .map_err(|e| Error::io(out, e))?;
+    let file = crate::record::part_file(out, ".ssp.part").map_err(|e| Error::io(out, e))?;
     let mut zip = zip::ZipWriter::new(file);
     let io = |e: std::io::Error| Error::io(out, e);
     let zipped = |e: zip::result::ZipError| fail(SspProblem::Io(e.to_string()));
