@@ -1,5 +1,6 @@
 //! Typed errors of the runtime: each renders as one line that names the file and the problem.
 
+use crate::loader::one_line;
 use std::path::{Path, PathBuf};
 
 /// `path` for a one-line message: control characters (a newline or an escape in a file name
@@ -194,7 +195,7 @@ pub enum ScenarioProblem {
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// An `.fmu` that cannot be used.
-    #[error("{}: {problem}", shown(path))]
+    #[error("{}: {}", shown(path), one_line(&problem.to_string()))]
     Fmu {
         /// The FMU path as given.
         path: PathBuf,
@@ -202,7 +203,7 @@ pub enum Error {
         problem: FmuProblem,
     },
     /// A scenario that is malformed or does not fit its FMUs.
-    #[error("{}: {problem}", shown(path))]
+    #[error("{}: {}", shown(path), one_line(&problem.to_string()))]
     Scenario {
         /// The scenario file (or `<built-in>`).
         path: PathBuf,
@@ -210,7 +211,7 @@ pub enum Error {
         problem: Box<ScenarioProblem>,
     },
     /// An SSP (archive, folder or `.ssd`) that is malformed or uses what pamsim does not support.
-    #[error("{}: {problem}", path.display())]
+    #[error("{}: {}", shown(path), one_line(&problem.to_string()))]
     Ssp {
         /// The SSP as given.
         path: PathBuf,

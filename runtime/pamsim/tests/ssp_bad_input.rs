@@ -1,6 +1,6 @@
 //! Malformed SSPs drawn from a seeded ChaCha8 generator (the same cases on every run), made from
 //! a valid `paper.ssp` that `pamsim ssp` writes: not a zip, truncated, no `SystemStructure.ssd`,
-//! XML errors in the SSD or an `.ssv`, a connection to an unknown connector, a missing resource,
+//! XML errors in the SSD or an `.ssv` (control characters among them), a connection to an unknown connector, a missing resource,
 //! a parameter of the wrong type, a path that leaves the archive. Each must give a clean error
 //! whose message is one line naming the archive (and, where the problem is inside, the file
 //! inside it), never a panic; a sample also goes through `pamsim run`, which must exit with 2
@@ -184,7 +184,9 @@ fn draw_case(category: &'static str, d: &mut Draw) -> Case {
             let broken = format!(
                 "{}{}{}",
                 &text[..at],
-                d.pick(&["&", "<", "&amp", "</"]),
+                // A control character (not allowed anywhere in XML 1.0) ends up quoted in the parser's message, which must still
+                // come out as one printable line.
+                d.pick(&["&", "<", "&amp", "</", "\u{3}", "\u{1b}[2J"]),
                 &text[at..]
             );
             case(
@@ -293,8 +295,8 @@ fn library_refuses(path: &Path, case: &Case) -> Result<(), String> {
         Ok(Ok(_)) => return Err("accepted".into()),
         Ok(Err(e)) => e.to_string(),
     };
-    if message.contains('\n') {
-        return Err(format!("more than one line: {message}"));
+    if message.chars().any(char::is_control) {
+        return Err(format!("not one printable line: {message:?}"));
     }
     if !message.starts_with(&path.display().to_string()) {
         return Err(format!("does not name the archive first: {message}"));

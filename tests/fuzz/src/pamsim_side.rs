@@ -1,7 +1,8 @@
 //! The pamsim side, and the only module that calls pamsim, so that a move of these functions to
 //! another crate changes this file only. Calls: `Scenario::parse`, `System::build` (with the FMUs
 //! loaded once), `Sweep::parse`, `Sweep::draws`, `Sweep::plans`,
-//! `Sweep::check`, `Fmu::load` (folder and archive), `Error::exit_code`.
+//! `Sweep::check`, `Fmu::load` (folder and archive), `ssp::open` (folder and archive),
+//! `Error::exit_code`.
 //!
 //! Invariants: an error is one line without control characters, with the exit code of bad input
 //! (2); what parses and builds is consistent (whole steps, rows within steps, one plan per
@@ -14,6 +15,7 @@ use fmi_cosim::Error;
 use fmi_cosim::loader::Fmu;
 use fmi_cosim::master::System;
 use fmi_cosim::scenario::Scenario;
+use fmi_cosim::ssp;
 use pamsim::sweep::Sweep;
 
 /// The FMU files the fixture links to, in the fixture's folder under these names.
@@ -59,6 +61,13 @@ impl Fixture {
             std::os::unix::fs::symlink(&from, base.join(name)).expect("link to a packed FMU");
         }
         std::fs::write(base.join("paper.toml"), SCENARIO).expect("fixture scenario");
+        // An unpacked SSP: the FMUs in resources/ (copies: the package reader takes regular
+        // files only), the documents written per input.
+        let resources = base.join(SSP_FOLDER).join("resources");
+        std::fs::create_dir_all(&resources).expect("SSP folder");
+        for name in FMUS {
+            std::fs::copy(packed.join(name), resources.join(name)).expect("FMU copy in the SSP folder");
+        }
         let fmus = FMUS
             .iter()
             .map(|name| {
@@ -145,6 +154,54 @@ impl Fixture {
         self.assert_tmp_empty("loading an archive");
     }
 }
+
+impl Fixture {
+    /// An SSP: an archive when the bytes start as a zip does, else an unpacked SSP folder whose
+    /// documents are the bytes split at NUL ([`SSP_DOCUMENTS`] in order). Opened, then built.
+    pub fn ssp(&self, bytes: &[u8]) {
+        let folder = self.base.join(SSP_FOLDER);
+        let path = if bytes.starts_with(b"PK") {
+            let file = self.base.join("fuzz.ssp");
+            std::fs::write(&file, bytes).expect("SSP archive");
+            file
+        } else {
+            let mut parts = bytes.split(|&b| b == 0);
+            for name in SSP_DOCUMENTS {
+                let text = parts.next().unwrap_or_default();
+                std::fs::write(folder.join(name), text).expect("SSP document");
+            }
+            folder.clone()
+        };
+        match ssp::open(&path, ssp::Options::default()) {
+            Ok(opened) => {
+                let origin = path.join(&opened.ssd);
+                match System::build(&opened.scenario, &origin, &opened.fmus[..]) {
+                    Ok(system) => assert!(system.steps() >= 1, "a built system has a step"),
+                    Err(e) => bad_input(&e),
+                }
+            }
+            Err(e) => bad_input(&e),
+        }
+        self.assert_tmp_empty("opening an SSP");
+        let mut listed: Vec<_> = std::fs::read_dir(folder.join("resources"))
+            .expect("SSP resources")
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        listed.sort();
+        let mut expected: Vec<String> = FMUS.iter().map(|s| s.to_string()).collect();
+        expected.extend(SSP_DOCUMENTS.iter().filter_map(|d| d.strip_prefix("resources/")).map(str::to_owned));
+        expected.sort();
+        assert_eq!(listed, expected, "opening an SSP wrote into its package");
+    }
+}
+
+/// The unpacked SSP of the fixture, a folder of `base`.
+const SSP_FOLDER: &str = "ssp";
+/// The documents of the unpacked SSP a fuzzed input writes, in the order of its NUL-separated
+/// parts; the seeds name these files.
+pub const SSP_DOCUMENTS: [&str; 4] =
+    ["SystemStructure.ssd", "resources/parameters.ssv", "resources/rig.ssv", "resources/names.ssm"];
 
 impl Default for Fixture {
     fn default() -> Self {
