@@ -32,9 +32,16 @@ pub enum FmuProblem {
     /// `modelDescription.xml` is not well-formed or misses required content.
     #[error("invalid modelDescription.xml: {0}")]
     BadModelDescription(String),
-    /// The model description declares another FMI version.
-    #[error("fmiVersion is \"{0}\", not FMI 2.0")]
-    NotFmi2(String),
+    /// The model description declares an FMI version other than 2.0 and 3.0.
+    #[error("fmiVersion is \"{0}\", not FMI 2.0 or 3.0")]
+    UnsupportedVersion(String),
+    /// An FMI 3.0 FMU whose outputs depend on its inputs at the same instant but that has no
+    /// Event Mode, where alone FMI 3.0 lets an importer get after a set.
+    #[error(
+        "outputs depend directly on inputs (ModelStructure), but without hasEventMode=\"true\" \
+         FMI 3.0 allows no get after a set at one communication point"
+    )]
+    FeedthroughWithoutEventMode,
     /// The model description has no `<CoSimulation>` element.
     #[error("the FMU has no co-simulation interface (no <CoSimulation> element)")]
     NoCoSimulation,
@@ -60,12 +67,20 @@ pub enum FmuProblem {
         /// The dynamic loader's message.
         reason: String,
     },
-    /// The binary lacks a function of the FMI 2.0 API that every FMU must export.
+    /// The binary lacks a function of the FMI 2.0 or 3.0 API that every co-simulation FMU
+    /// must export.
     #[error("the binary does not export {0}")]
     MissingFunction(&'static str),
-    /// `fmi2Instantiate` returned NULL.
-    #[error("fmi2Instantiate of instance '{0}' failed")]
-    Instantiate(String),
+    /// `fmi2Instantiate` or `fmi3InstantiateCoSimulation` returned NULL.
+    #[error("{call} of instance '{instance}' failed{message}")]
+    Instantiate {
+        /// The function called.
+        call: &'static str,
+        /// The instance name.
+        instance: String,
+        /// `": "` and what the FMU logged for it, or nothing.
+        message: String,
+    },
     /// The archive or folder breaks a rule of extraction: a name that leaves the folder, a
     /// symbolic link or other non-regular file, or a size past the limits of [`crate::archive`].
     #[error("refused: {0}")]

@@ -7,15 +7,16 @@
 //! formats the message and gives it to [`fmi_cosim_log`]: any status is accepted, and the message
 //! reaches the `log` facade as the `fmi` crate's would (target: the instance name, module path
 //! [`FMU_MODULE`]), so [`crate::logging`] shows and keeps it. Every call that returns a status
-//! maps a number outside the enum to [`Fmi2Error::Fatal`] instead of panicking.
+//! maps a number outside the enum to a [`Failed`] that says so instead of panicking.
 //!
-//! This module and the loader's `dlopen` are the library's only FFI.
+//! This module, [`crate::instance3`] and the loader's `dlopen` are the library's only FFI.
 
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use fmi::fmi2::binding::{self, Fmi2Binding};
-use fmi::fmi2::{Fmi2Error, Fmi2Res};
+
+use crate::component::{Called, Component, Failed};
 
 /// Module path under which FMU messages reach the `log` facade.
 pub const FMU_MODULE: &str = "logger";
@@ -34,8 +35,7 @@ unsafe extern "C" {
     fn free(pointer: *mut c_void);
 }
 
-/// Receives each formatted FMU message from `src/logger.c`. Never unwinds: a panic of the
-/// installed `log` logger is dropped here, at the C boundary.
+/// Receives each formatted FMU message from `src/logger.c`. Never unwinds ([`deliver`]).
 #[unsafe(no_mangle)]
 extern "C" fn fmi_cosim_log(
     _environment: *mut c_void,
@@ -55,14 +55,19 @@ extern "C" fn fmi_cosim_log(
     let instance = text(instance);
     let message = text(message);
     let _ = category;
+    deliver(&instance, log_level(status), &message);
+}
+
+/// Hands the message `message` of instance `instance` to the `log` facade at `level`, with
+/// `note` appended. Never unwinds: a panic of the installed `log` logger is dropped here.
+pub(crate) fn deliver(instance: &str, (level, note): (log::Level, String), message: &str) {
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        let (level, note) = log_level(status);
         log::logger().log(
             &log::Record::builder()
                 .args(format_args!("{message}{note}"))
                 .level(level)
                 .module_path(Some(FMU_MODULE))
-                .target(&instance)
+                .target(instance)
                 .build(),
         );
     }));
@@ -90,15 +95,30 @@ fn log_level(status: c_int) -> (log::Level, String) {
     }
 }
 
-/// Maps a status returned by an FMU function; a number outside the enum is a fatal error, and so
-/// is `fmi2Pending`, which this master (it never runs steps asynchronously) does not accept.
-fn status(raw: binding::fmi2Status) -> Result<Fmi2Res, Fmi2Error> {
+/// Maps a status returned by the FMU function `call`; a number outside the enum is a failure,
+/// and so is `fmi2Pending`, which this master (it never runs steps asynchronously) does not
+/// accept.
+#[inline]
+fn status(call: &'static str, raw: binding::fmi2Status) -> Called {
     match raw {
-        binding::fmi2Status_fmi2OK => Ok(Fmi2Res::OK),
-        binding::fmi2Status_fmi2Warning => Ok(Fmi2Res::Warning),
-        binding::fmi2Status_fmi2Discard => Err(Fmi2Error::Discard),
-        binding::fmi2Status_fmi2Error => Err(Fmi2Error::Error),
-        _ => Err(Fmi2Error::Fatal),
+        binding::fmi2Status_fmi2OK | binding::fmi2Status_fmi2Warning => Ok(()),
+        _ => Err(Failed {
+            call,
+            status: status_name(raw),
+        }),
+    }
+}
+
+#[cold]
+fn status_name(raw: binding::fmi2Status) -> &'static str {
+    match raw {
+        binding::fmi2Status_fmi2OK => "fmi2OK",
+        binding::fmi2Status_fmi2Warning => "fmi2Warning",
+        binding::fmi2Status_fmi2Discard => "fmi2Discard",
+        binding::fmi2Status_fmi2Error => "fmi2Error",
+        binding::fmi2Status_fmi2Fatal => "fmi2Fatal",
+        binding::fmi2Status_fmi2Pending => "fmi2Pending",
+        _ => "a status outside fmi2Status",
     }
 }
 
@@ -107,6 +127,8 @@ pub struct Instance {
     name: String,
     binding: Fmi2Binding,
     component: binding::fmi2Component,
+    /// `fmi2Boolean`s of the last Boolean get or set.
+    booleans: Vec<binding::fmi2Boolean>,
     /// The FMU may keep the pointer to its callbacks until `fmi2FreeInstance` (FMI 2.0 lets it):
     /// boxed so that it does not move.
     _callbacks: Box<binding::fmi2CallbackFunctions>,
@@ -169,92 +191,110 @@ impl Instance {
             name: name.to_owned(),
             binding,
             component,
+            booleans: Vec::new(),
             _callbacks: callbacks,
         })
     }
+}
 
-    /// The instance name given to `fmi2Instantiate`.
-    pub fn name(&self) -> &str {
+/// Fails `call` with `fmi2Error` when `a` and `b` differ in length (nothing is called).
+#[inline]
+pub(crate) fn same_length<A, B>(
+    call: &'static str,
+    a: &[A],
+    b: &[B],
+    error: &'static str,
+) -> Called {
+    if a.len() == b.len() {
+        Ok(())
+    } else {
+        Err(Failed {
+            call,
+            status: error,
+        })
+    }
+}
+
+/// The FMI 2.0 Boolean of `b`.
+fn fmi2_boolean(b: bool) -> binding::fmi2Boolean {
+    binding::fmi2Boolean::from(b)
+}
+
+impl Component for Instance {
+    fn name(&self) -> &str {
         &self.name
     }
 
-    /// `fmi2SetupExperiment` without tolerance.
-    pub fn setup_experiment(
+    /// `fmi2SetupExperiment` and `fmi2EnterInitializationMode`.
+    fn enter_initialization(
         &mut self,
         tolerance: Option<f64>,
         start: f64,
         stop: Option<f64>,
-    ) -> Result<Fmi2Res, Fmi2Error> {
+    ) -> Called {
         // SAFETY: `component` is a live instance of this binding (freed only on drop).
-        status(unsafe {
+        status("fmi2SetupExperiment", unsafe {
             self.binding.fmi2SetupExperiment(
                 self.component,
-                binding::fmi2Boolean::from(tolerance.is_some()),
+                fmi2_boolean(tolerance.is_some()),
                 tolerance.unwrap_or(0.0),
                 start,
-                binding::fmi2Boolean::from(stop.is_some()),
+                fmi2_boolean(stop.is_some()),
                 stop.unwrap_or(0.0),
             )
+        })?;
+        // SAFETY: `component` is a live instance of this binding.
+        status("fmi2EnterInitializationMode", unsafe {
+            self.binding.fmi2EnterInitializationMode(self.component)
         })
     }
 
-    /// `fmi2EnterInitializationMode`.
-    pub fn enter_initialization_mode(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+    fn exit_initialization(&mut self) -> Called {
         // SAFETY: `component` is a live instance of this binding.
-        status(unsafe { self.binding.fmi2EnterInitializationMode(self.component) })
-    }
-
-    /// `fmi2ExitInitializationMode`.
-    pub fn exit_initialization_mode(&mut self) -> Result<Fmi2Res, Fmi2Error> {
-        // SAFETY: `component` is a live instance of this binding.
-        status(unsafe { self.binding.fmi2ExitInitializationMode(self.component) })
-    }
-
-    /// `fmi2Terminate`.
-    pub fn terminate(&mut self) -> Result<Fmi2Res, Fmi2Error> {
-        // SAFETY: `component` is a live instance of this binding.
-        status(unsafe { self.binding.fmi2Terminate(self.component) })
-    }
-
-    /// `fmi2Reset`.
-    pub fn reset(&mut self) -> Result<Fmi2Res, Fmi2Error> {
-        // SAFETY: `component` is a live instance of this binding.
-        status(unsafe { self.binding.fmi2Reset(self.component) })
-    }
-
-    /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint)`.
-    pub fn do_step(
-        &mut self,
-        t: f64,
-        h: f64,
-        no_set_state_before: bool,
-    ) -> Result<Fmi2Res, Fmi2Error> {
-        // SAFETY: `component` is a live instance of this binding.
-        status(unsafe {
-            self.binding.fmi2DoStep(
-                self.component,
-                t,
-                h,
-                binding::fmi2Boolean::from(no_set_state_before),
-            )
+        status("fmi2ExitInitializationMode", unsafe {
+            self.binding.fmi2ExitInitializationMode(self.component)
         })
     }
 
-    /// `fmi2GetReal`; `values` must be as long as `vrs` (else `fmi2Error`, nothing called).
-    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
+    fn terminate(&mut self) -> Called {
+        // SAFETY: `component` is a live instance of this binding.
+        status("fmi2Terminate", unsafe {
+            self.binding.fmi2Terminate(self.component)
+        })
+    }
+
+    fn reset(&mut self) -> Called {
+        // SAFETY: `component` is a live instance of this binding.
+        status("fmi2Reset", unsafe {
+            self.binding.fmi2Reset(self.component)
+        })
+    }
+
+    /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true)`: the master never goes back.
+    #[inline]
+    fn step(&mut self, t: f64, h: f64) -> Called {
+        // SAFETY: `component` is a live instance of this binding.
+        status("fmi2DoStep", unsafe {
+            self.binding
+                .fmi2DoStep(self.component, t, h, fmi2_boolean(true))
+        })
+    }
+
+    #[inline]
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Called {
+        same_length("fmi2GetReal", vrs, values, ERROR)?;
         // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
-        status(unsafe {
+        status("fmi2GetReal", unsafe {
             self.binding
                 .fmi2GetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
         })
     }
 
-    /// `fmi2GetInteger`, as [`Instance::get_real`].
-    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
+    #[inline]
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Called {
+        same_length("fmi2GetInteger", vrs, values, ERROR)?;
         // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
-        status(unsafe {
+        status("fmi2GetInteger", unsafe {
             self.binding.fmi2GetInteger(
                 self.component,
                 vrs.as_ptr(),
@@ -264,70 +304,81 @@ impl Instance {
         })
     }
 
-    /// `fmi2GetBoolean` (values 0 or 1), as [`Instance::get_real`].
-    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
-        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
-        status(unsafe {
+    /// `fmi2GetBoolean` through a buffer of `fmi2Boolean`s kept in the instance (it grows on
+    /// the first call only); any non-zero value is true.
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Called {
+        same_length("fmi2GetBoolean", vrs, values, ERROR)?;
+        self.booleans.resize(vrs.len(), 0);
+        // SAFETY: `vrs` and `booleans` hold `vrs.len()` elements (checked and resized above);
+        // `component` is live.
+        status("fmi2GetBoolean", unsafe {
             self.binding.fmi2GetBoolean(
                 self.component,
                 vrs.as_ptr(),
                 vrs.len(),
-                values.as_mut_ptr(),
+                self.booleans.as_mut_ptr(),
             )
-        })
+        })?;
+        for (v, &b) in values.iter_mut().zip(&self.booleans) {
+            *v = b != 0;
+        }
+        Ok(())
     }
 
-    /// `fmi2SetReal`; `values` must be as long as `vrs` (else `fmi2Error`, nothing called).
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
+    #[inline]
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Called {
+        same_length("fmi2SetReal", vrs, values, ERROR)?;
         // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
-        status(unsafe {
+        status("fmi2SetReal", unsafe {
             self.binding
                 .fmi2SetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
         })
     }
 
-    /// `fmi2SetInteger`, as [`Instance::set_real`].
-    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
+    #[inline]
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Called {
+        same_length("fmi2SetInteger", vrs, values, ERROR)?;
         // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
-        status(unsafe {
+        status("fmi2SetInteger", unsafe {
             self.binding
                 .fmi2SetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
         })
     }
 
-    /// `fmi2SetBoolean` (values 0 or 1), as [`Instance::set_real`].
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
-        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
-        status(unsafe {
-            self.binding
-                .fmi2SetBoolean(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
+    /// `fmi2SetBoolean` through the instance's buffer of `fmi2Boolean`s, as
+    /// [`Component::get_boolean`].
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Called {
+        same_length("fmi2SetBoolean", vrs, values, ERROR)?;
+        self.booleans.clear();
+        self.booleans
+            .extend(values.iter().map(|&b| fmi2_boolean(b)));
+        // SAFETY: `vrs` and `booleans` hold `vrs.len()` elements (checked and filled above);
+        // `component` is live.
+        status("fmi2SetBoolean", unsafe {
+            self.binding.fmi2SetBoolean(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                self.booleans.as_ptr(),
+            )
         })
     }
 
-    /// `fmi2SetString`, as [`Instance::set_real`].
-    pub fn set_string(&mut self, vrs: &[u32], values: &[CString]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
+    /// `fmi2SetString` (start values only: it allocates the array of pointers).
+    fn set_string(&mut self, vrs: &[u32], values: &[CString]) -> Called {
+        same_length("fmi2SetString", vrs, values, ERROR)?;
         let pointers: Vec<*const c_char> = values.iter().map(|s| s.as_ptr()).collect();
         // SAFETY: `vrs` and `pointers` hold `vrs.len()` elements, checked above; each pointer is
         // a NUL-terminated string that `values` keeps alive for the call; `component` is live.
-        status(unsafe {
+        status("fmi2SetString", unsafe {
             self.binding
                 .fmi2SetString(self.component, vrs.as_ptr(), vrs.len(), pointers.as_ptr())
         })
     }
 }
 
-fn same_length<A, B>(a: &[A], b: &[B]) -> Result<(), Fmi2Error> {
-    if a.len() == b.len() {
-        Ok(())
-    } else {
-        Err(Fmi2Error::Error)
-    }
-}
+/// The status [`same_length`] reports for FMI 2.0 calls.
+const ERROR: &str = "fmi2Error";
 
 impl Drop for Instance {
     fn drop(&mut self) {

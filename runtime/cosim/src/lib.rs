@@ -1,8 +1,10 @@
-//! fmi-cosim: a general FMI 2.0 co-simulation library. It knows FMI and nothing of any model.
+//! fmi-cosim: a general FMI 2.0 and 3.0 co-simulation library. It knows FMI and nothing of any
+//! model.
 //!
-//! It loads any FMI 2.0 co-simulation FMU ([`loader`]: the archive is checked and extracted within
-//! documented bounds before any library is opened), creates instances with its own callbacks
-//! ([`instance`]), wires instances as a TOML scenario or an SSP 1.0 system says ([`scenario`], [`ssp`]), steps them at a fixed
+//! It loads any FMI 2.0 or FMI 3.0 co-simulation FMU ([`loader`]: the archive is checked and
+//! extracted within documented bounds before any library is opened), creates instances with its
+//! own callbacks ([`instance`], [`instance3`]), all driven through one [`component::Component`]
+//! trait, wires instances as a TOML scenario or an SSP 1.0 system says ([`scenario`], [`ssp`]), steps them at a fixed
 //! communication step ([`master`]), records to CSV or memory ([`record`]), shows what the FMUs
 //! log ([`logging`]) and describes an FMU ([`info`]). Every error is one line that names the file
 //! ([`error`]).
@@ -25,10 +27,13 @@
 #![deny(clippy::undocumented_unsafe_blocks)]
 
 pub mod archive;
+pub mod component;
 pub mod error;
 pub mod info;
 pub mod instance;
+pub mod instance3;
 pub mod loader;
+mod loader3;
 pub mod logging;
 pub mod master;
 pub mod record;

@@ -1,15 +1,17 @@
-//! Loads any FMI 2.0 co-simulation FMU, archive or unpacked folder, through the `fmi` crate's
-//! importer.
+//! Loads any FMI 2.0 or FMI 3.0 co-simulation FMU, archive or unpacked folder, through the `fmi`
+//! crate's importers; the version comes from the model description's `fmiVersion`.
 //!
 //! Each [`Fmu`] is extracted to its own temporary folder, every entry checked first
 //! ([`crate::archive`]: names, file types, sizes), and its library is opened once with
 //! `dlopen(RTLD_LAZY | RTLD_LOCAL)` (libloading's default, never `RTLD_GLOBAL`), so the
-//! `fmi2*` symbols of different FMUs never shadow each other. No library is opened before the
+//! `fmi2*`/`fmi3*` symbols of different FMUs never shadow each other. No library is opened before the
 //! whole archive is extracted and the library's ELF headers are checked (on Linux), so none of
 //! its constructors runs for a file that is refused. Instances created from the same [`Fmu`]
 //! share that handle (the loader counts references to the same file), and every problem found
 //! while loading is an [`Error::Fmu`] that names the file. The `fmi` crate's binding does the
-//! `dlopen`; instances are made by [`crate::instance`]; this module needs no `unsafe`.
+//! `dlopen`; instances are made by [`crate::instance`] (FMI 2.0) and [`crate::instance3`]
+//! (FMI 3.0), both [`Component`]s; this module needs no `unsafe`. FMI 3.0 binaries live under
+//! `binaries/<platform tuple>/` (`x86_64-linux`), FMI 2.0 ones under `binaries/linux64/`.
 
 use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -19,11 +21,14 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::schema::{
     Causality, Fmi2ModelDescription, ScalarVariable, ScalarVariableElement, Variability,
 };
-use fmi::schema::traits::FmiModelDescription;
+use fmi::fmi3::import::Fmi3Import;
+use fmi::fmi3::schema::Fmi3ModelDescription;
 use fmi::traits::FmiImport;
 
+use crate::component::Component;
 use crate::error::{Error, FmuProblem};
 use crate::instance::{Instance, InstantiateFailure};
+use crate::instance3::Instance3;
 
 /// Type of a scalar variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -36,8 +41,11 @@ pub enum VarType {
     Boolean,
     /// `fmi2String`.
     String,
-    /// Enumeration (an `fmi2Integer` on the wire).
+    /// Enumeration (an `fmi2Integer` on the wire; FMI 3.0 enumerations are [`VarType::Other`]).
     Enumeration,
+    /// An FMI 3.0 type that connections, parameters and recording do not carry (`Float32`,
+    /// `Int64`, `Binary`, `Clock`, ...): its element name.
+    Other(&'static str),
 }
 
 impl VarType {
@@ -49,6 +57,7 @@ impl VarType {
             VarType::Boolean => "Boolean",
             VarType::String => "String",
             VarType::Enumeration => "Enumeration",
+            VarType::Other(name) => name,
         }
     }
 }
@@ -74,15 +83,74 @@ pub struct Variable {
     pub description: Option<String>,
 }
 
+/// The FMI version of an FMU, from its model description's `fmiVersion`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FmiVersion {
+    /// FMI 2.0.
+    Fmi2,
+    /// FMI 3.0.
+    Fmi3,
+}
+
+impl std::fmt::Display for FmiVersion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            FmiVersion::Fmi2 => "2.0",
+            FmiVersion::Fmi3 => "3.0",
+        })
+    }
+}
+
+/// The parsed model description of an FMU, of either version.
+#[derive(Debug, Clone, Copy)]
+pub enum ModelDescription<'a> {
+    /// An FMI 2.0 model description.
+    Fmi2(&'a Fmi2ModelDescription),
+    /// An FMI 3.0 model description.
+    Fmi3(&'a Fmi3ModelDescription),
+}
+
+/// The importer of an FMU and its library, held open for the lifetime of the FMU: one handle
+/// per FMU.
+enum Import {
+    Fmi2 {
+        import: Fmi2Import,
+        _library: fmi::fmi2::binding::Fmi2Binding,
+    },
+    Fmi3 {
+        import: Fmi3Import,
+        _library: fmi::fmi3::binding::Fmi3Binding,
+    },
+}
+
+/// A unit of `<UnitDefinitions>`: its base-unit exponents (kg, m, s, A, K, mol, cd, rad),
+/// factor and offset, as both FMI versions write them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnitDefinition {
+    /// The unit's name.
+    pub name: String,
+    /// Exponents of the SI base units and rad, in the order of [`UnitDefinition::BASE_UNITS`].
+    pub exponents: [i32; 8],
+    /// `factor` (default 1).
+    pub factor: f64,
+    /// `offset` (default 0).
+    pub offset: f64,
+}
+
+impl UnitDefinition {
+    /// The attribute names of `<BaseUnit>`, in the order of [`UnitDefinition::exponents`].
+    pub const BASE_UNITS: [&'static str; 8] = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
+}
+
 /// A loaded FMU: its extracted files, parsed model description and opened library.
 pub struct Fmu {
     path: PathBuf,
-    import: Fmi2Import,
+    import: Import,
+    identifier: String,
     variables: Vec<Variable>,
+    units: Vec<UnitDefinition>,
     feedthrough: bool,
     platforms: Vec<String>,
-    /// Holds the library open for the lifetime of the FMU: one handle per FMU.
-    _binding: fmi::fmi2::binding::Fmi2Binding,
 }
 
 impl std::fmt::Debug for Fmu {
@@ -93,7 +161,12 @@ impl std::fmt::Debug for Fmu {
     }
 }
 
-/// FMI platform folder name for the machine this runs on.
+/// FMI 3.0 platform folder name (the platform tuple) for the machine this runs on.
+pub fn platform_folder3() -> Option<&'static str> {
+    fmi::fmi3::platform_folder(std::env::consts::OS, std::env::consts::ARCH).ok()
+}
+
+/// FMI 2.0 platform folder name for the machine this runs on.
 pub fn platform_folder() -> Option<&'static str> {
     match (std::env::consts::OS, std::env::consts::ARCH) {
         ("linux", "x86_64") | ("linux", "aarch64") => Some("linux64"),
@@ -127,32 +200,84 @@ impl Fmu {
         let xml = read_model_description(dir.path()).map_err(fail)?;
         let doc = roxmltree::Document::parse(&xml)
             .map_err(|e| fail(FmuProblem::BadModelDescription(one_line(&e.to_string()))))?;
-        check_root(&doc).map_err(fail)?;
-        let import = <Fmi2Import as FmiImport>::new(dir, &xml)
-            .map_err(|e| fail(FmuProblem::BadModelDescription(one_line(&e.to_string()))))?;
-        let md = import.model_description();
-        let identifier = model_identifier(md).map_err(fail)?;
-        let platforms = list_platforms(import.archive_path());
-        let binding = open_library(&import, &identifier, &platforms).map_err(fail)?;
-        if let Some(missing) = missing_function(&binding) {
-            return Err(fail(FmuProblem::MissingFunction(missing)));
-        }
-        let extra = XmlExtras::read(&doc);
-        let variables = md
-            .model_variables
-            .variables
-            .iter()
-            .enumerate()
-            .map(|(i, sv)| variable(sv, extra.units.get(i).cloned().flatten()))
-            .collect::<Vec<_>>();
-        let feedthrough = extra.feedthrough(&variables);
+        let version = check_root(&doc).map_err(fail)?;
+        let bad_xml =
+            |e: fmi::Error| fail(FmuProblem::BadModelDescription(one_line(&e.to_string())));
+        let (import, identifier, variables, feedthrough, platforms) = match version {
+            FmiVersion::Fmi2 => {
+                let import = <Fmi2Import as FmiImport>::new(dir, &xml).map_err(bad_xml)?;
+                let md = import.model_description();
+                let identifier = c_identifier(
+                    md.co_simulation
+                        .as_ref()
+                        .map(|cs| cs.model_identifier.clone()),
+                )
+                .map_err(fail)?;
+                let platforms = list_platforms(import.archive_path());
+                let platform = platform_folder().unwrap_or("unknown");
+                let binding =
+                    open_library(&import, &identifier, platform, &platforms).map_err(fail)?;
+                if let Some(missing) = missing_function(&binding) {
+                    return Err(fail(FmuProblem::MissingFunction(missing)));
+                }
+                let extra = XmlExtras::read(&doc);
+                let variables = md
+                    .model_variables
+                    .variables
+                    .iter()
+                    .enumerate()
+                    .map(|(i, sv)| variable(sv, extra.units.get(i).cloned().flatten()))
+                    .collect::<Vec<_>>();
+                let feedthrough = extra.feedthrough(&variables);
+                (
+                    Import::Fmi2 {
+                        import,
+                        _library: binding,
+                    },
+                    identifier,
+                    variables,
+                    feedthrough,
+                    platforms,
+                )
+            }
+            FmiVersion::Fmi3 => {
+                let import = <Fmi3Import as FmiImport>::new(dir, &xml).map_err(bad_xml)?;
+                let md = import.model_description();
+                let identifier = c_identifier(
+                    md.co_simulation
+                        .as_ref()
+                        .map(|cs| cs.model_identifier.clone()),
+                )
+                .map_err(fail)?;
+                let variables = crate::loader3::variables(&doc).map_err(fail)?;
+                let feedthrough = crate::loader3::feedthrough(&doc, &variables);
+                let platforms = list_platforms(import.archive_path());
+                let platform = platform_folder3().unwrap_or("unknown");
+                let binding =
+                    open_library(&import, &identifier, platform, &platforms).map_err(fail)?;
+                if let Some(missing) = crate::loader3::missing_function(&binding) {
+                    return Err(fail(FmuProblem::MissingFunction(missing)));
+                }
+                (
+                    Import::Fmi3 {
+                        import,
+                        _library: binding,
+                    },
+                    identifier,
+                    variables,
+                    feedthrough,
+                    platforms,
+                )
+            }
+        };
         Ok(Fmu {
             path: path.to_owned(),
             import,
+            identifier,
             variables,
+            units: unit_definitions(&doc),
             feedthrough,
             platforms,
-            _binding: binding,
         })
     }
 
@@ -167,8 +292,64 @@ impl Fmu {
     }
 
     /// The parsed model description.
-    pub fn model_description(&self) -> &Fmi2ModelDescription {
-        self.import.model_description()
+    pub fn model_description(&self) -> ModelDescription<'_> {
+        match &self.import {
+            Import::Fmi2 { import: i, .. } => ModelDescription::Fmi2(i.model_description()),
+            Import::Fmi3 { import: i, .. } => ModelDescription::Fmi3(i.model_description()),
+        }
+    }
+
+    /// The FMI version of the model description.
+    pub fn fmi_version(&self) -> FmiVersion {
+        match &self.import {
+            Import::Fmi2 { .. } => FmiVersion::Fmi2,
+            Import::Fmi3 { .. } => FmiVersion::Fmi3,
+        }
+    }
+
+    /// The co-simulation model identifier (the library's name).
+    pub fn model_identifier(&self) -> &str {
+        &self.identifier
+    }
+
+    /// The GUID (FMI 2.0) or instantiation token (FMI 3.0) the library checks at instantiation.
+    pub fn instantiation_token(&self) -> &str {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => &md.guid,
+            ModelDescription::Fmi3(md) => &md.instantiation_token,
+        }
+    }
+
+    /// `canBeInstantiatedOnlyOncePerProcess` of the co-simulation interface.
+    pub fn once_per_process(&self) -> bool {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => md
+                .co_simulation
+                .as_ref()
+                .and_then(|cs| cs.can_be_instantiated_only_once_per_process),
+            ModelDescription::Fmi3(md) => md
+                .co_simulation
+                .as_ref()
+                .and_then(|cs| cs.can_be_instantiated_only_once_per_process),
+        }
+        .unwrap_or(false)
+    }
+
+    /// `hasEventMode` of an FMI 3.0 co-simulation interface (FMI 2.0 has no Event Mode).
+    pub fn has_event_mode(&self) -> bool {
+        match self.model_description() {
+            ModelDescription::Fmi2(_) => false,
+            ModelDescription::Fmi3(md) => md
+                .co_simulation
+                .as_ref()
+                .and_then(|cs| cs.has_event_mode)
+                .unwrap_or(false),
+        }
+    }
+
+    /// The unit `name` of `<UnitDefinitions>`, if the FMU defines it.
+    pub fn unit_definition(&self, name: &str) -> Option<&UnitDefinition> {
+        self.units.iter().find(|u| u.name == name)
     }
 
     /// All scalar variables in model-description order.
@@ -192,27 +373,72 @@ impl Fmu {
         &self.platforms
     }
 
-    /// Creates a co-simulation instance with this library's callbacks ([`crate::instance`]).
-    /// `name` must not contain NUL (scenario names are checked to be letters, digits and `_`).
-    pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<Instance, Error> {
-        let fail = || Error::fmu(&self.path, FmuProblem::Instantiate(name.replace('\0', "")));
-        let md = self.model_description();
-        let identifier = md
-            .co_simulation
-            .as_ref()
-            .map(|cs| cs.model_identifier.as_str())
-            .ok_or_else(fail)?;
-        // A second handle of the same library: the dynamic loader counts it, nothing is reloaded.
-        let binding = self.import.binding(identifier).map_err(|_| fail())?;
-        let resources = self.import.canonical_resource_path_string();
-        Instance::new(binding, name, &md.guid, &resources, logging_on).map_err(|e| match e {
-            InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
-        })
+    /// Creates a co-simulation instance with this library's callbacks ([`crate::instance`],
+    /// [`crate::instance3`]). `name` must not contain NUL (scenario names are checked to be
+    /// letters, digits and `_`). An FMI 3.0 instance with direct feedthrough is made with
+    /// `eventModeUsed` (it exchanges in Event Mode, see [`crate::instance3`]), which its FMU
+    /// must allow with `hasEventMode`; every other one without.
+    pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<Box<dyn Component>, Error> {
+        let fail = || {
+            let call = match self.fmi_version() {
+                FmiVersion::Fmi2 => "fmi2Instantiate",
+                FmiVersion::Fmi3 => "fmi3InstantiateCoSimulation",
+            };
+            let message = crate::logging::take_last_message(name)
+                .map(|m| format!(": {}", one_line(&m)))
+                .unwrap_or_default();
+            let instance = name.replace('\0', "");
+            Error::fmu(
+                &self.path,
+                FmuProblem::Instantiate {
+                    call,
+                    instance,
+                    message,
+                },
+            )
+        };
+        let token = self.instantiation_token();
+        match &self.import {
+            Import::Fmi2 { import, .. } => {
+                // A second handle of the same library: the dynamic loader counts it, nothing
+                // is reloaded.
+                let binding = import.binding(&self.identifier).map_err(|_| fail())?;
+                let resources = import.canonical_resource_path_string();
+                Instance::new(binding, name, token, &resources, logging_on)
+                    .map(|i| Box::new(i) as Box<dyn Component>)
+                    .map_err(|e| match e {
+                        InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
+                    })
+            }
+            Import::Fmi3 { import, .. } => {
+                let event_mode = self.feedthrough;
+                if event_mode && !self.has_event_mode() {
+                    return Err(Error::fmu(
+                        &self.path,
+                        FmuProblem::FeedthroughWithoutEventMode,
+                    ));
+                }
+                let binding = import.binding(&self.identifier).map_err(|_| fail())?;
+                let mut resources = std::path::absolute(import.resource_path())
+                    .map_err(|_| fail())?
+                    .to_string_lossy()
+                    .into_owned();
+                resources.push(std::path::MAIN_SEPARATOR);
+                Instance3::new(binding, name, token, &resources, logging_on, event_mode)
+                    .map(|i| Box::new(i) as Box<dyn Component>)
+                    .map_err(|e| match e {
+                        InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
+                    })
+            }
+        }
     }
 
     /// The model name from the model description.
     pub fn model_name(&self) -> &str {
-        self.model_description().model_name()
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => &md.model_name,
+            ModelDescription::Fmi3(md) => &md.model_name,
+        }
     }
 }
 
@@ -254,8 +480,9 @@ fn read_model_description(dir: &Path) -> Result<String, FmuProblem> {
     }
 }
 
-/// Checks that `doc` is an FMI 2.0 model description with a co-simulation interface.
-fn check_root(doc: &roxmltree::Document) -> Result<(), FmuProblem> {
+/// Checks that `doc` is an FMI 2.0 or 3.0 model description with a co-simulation interface,
+/// and says which.
+fn check_root(doc: &roxmltree::Document) -> Result<FmiVersion, FmuProblem> {
     let root = doc.root_element();
     if root.tag_name().name() != "fmiModelDescription" {
         return Err(FmuProblem::BadModelDescription(format!(
@@ -264,23 +491,24 @@ fn check_root(doc: &roxmltree::Document) -> Result<(), FmuProblem> {
         )));
     }
     let version = root.attribute("fmiVersion").unwrap_or("");
-    if version != "2.0" && !version.starts_with("2.0.") {
-        return Err(FmuProblem::NotFmi2(version.to_owned()));
-    }
+    let is = |major: &str| version == major || version.starts_with(&format!("{major}."));
+    let version = if is("2.0") {
+        FmiVersion::Fmi2
+    } else if is("3") {
+        FmiVersion::Fmi3
+    } else {
+        return Err(FmuProblem::UnsupportedVersion(version.to_owned()));
+    };
     if !root.children().any(|n| n.has_tag_name("CoSimulation")) {
         return Err(FmuProblem::NoCoSimulation);
     }
-    Ok(())
+    Ok(version)
 }
 
-/// The co-simulation model identifier of `md`, which must be a C name.
-fn model_identifier(md: &Fmi2ModelDescription) -> Result<String, FmuProblem> {
-    let identifier = md
-        .co_simulation
-        .as_ref()
-        .map(|cs| cs.model_identifier.clone())
-        .ok_or(FmuProblem::NoCoSimulation)?;
-    // FMI 2.0 makes the identifier a C name; anything else could point outside binaries/.
+/// The co-simulation model identifier `identifier`, which must be a C name.
+fn c_identifier(identifier: Option<String>) -> Result<String, FmuProblem> {
+    let identifier = identifier.ok_or(FmuProblem::NoCoSimulation)?;
+    // FMI makes the identifier a C name; anything else could point outside binaries/.
     let c_name = identifier
         .chars()
         .next()
@@ -296,13 +524,14 @@ fn model_identifier(md: &Fmi2ModelDescription) -> Result<String, FmuProblem> {
     Ok(identifier)
 }
 
-/// Opens the library of `identifier` for this platform once its ELF headers are checked.
-fn open_library(
-    import: &Fmi2Import,
+/// Opens the library of `identifier` in `binaries/<platform>/` once its ELF headers are
+/// checked.
+fn open_library<I: FmiImport>(
+    import: &I,
     identifier: &str,
+    platform: &str,
     platforms: &[String],
-) -> Result<fmi::fmi2::binding::Fmi2Binding, FmuProblem> {
-    let platform = platform_folder().unwrap_or("unknown");
+) -> Result<I::Binding, FmuProblem> {
     let file = format!("{identifier}{}", std::env::consts::DLL_SUFFIX);
     let lib = import
         .archive_path()
@@ -435,11 +664,40 @@ fn variable(sv: &ScalarVariable, unit: Option<String>) -> Variable {
     }
 }
 
+/// The units of `<UnitDefinitions>` that have a `<BaseUnit>` (the same XML in FMI 2.0 and 3.0);
+/// an attribute that does not parse counts as absent.
+fn unit_definitions(doc: &roxmltree::Document) -> Vec<UnitDefinition> {
+    let Some(defs) = child(doc.root_element(), "UnitDefinitions") else {
+        return Vec::new();
+    };
+    defs.children()
+        .filter(|n| n.has_tag_name("Unit"))
+        .filter_map(|unit| {
+            let base = child(unit, "BaseUnit")?;
+            let number = |name: &str| base.attribute(name).and_then(|v| v.parse::<f64>().ok());
+            Some(UnitDefinition {
+                name: unit.attribute("name")?.to_owned(),
+                exponents: UnitDefinition::BASE_UNITS.map(|name| {
+                    base.attribute(name)
+                        .and_then(|v| v.parse().ok())
+                        .unwrap_or(0)
+                }),
+                factor: number("factor").unwrap_or(1.0),
+                offset: number("offset").unwrap_or(0.0),
+            })
+        })
+        .collect()
+}
+
 /// The first child element of `node` named `tag`.
-fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+pub(crate) fn child<'a, 'i>(
+    node: roxmltree::Node<'a, 'i>,
+    tag: &str,
+) -> Option<roxmltree::Node<'a, 'i>> {
     node.children().find(|n| n.has_tag_name(tag))
 }
 
+/// The folders under `binaries/` of the unpacked FMU at `root`, sorted.
 fn list_platforms(root: &Path) -> Vec<String> {
     let mut platforms: Vec<String> = std::fs::read_dir(root.join("binaries"))
         .map(|entries| {

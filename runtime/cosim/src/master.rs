@@ -1,15 +1,20 @@
 //! The master algorithm: a fixed-step co-simulation of FMU instances wired by a scenario.
 //!
-//! At each communication point `t_n = start + n h` (computed from `n`, never accumulated, so
-//! the points do not drift over long runs):
+//! Every component is a [`Component`] (an FMI 2.0 or FMI 3.0 co-simulation instance, or any
+//! other kind that implements the trait), so one scenario may mix versions. At each
+//! communication point `t_n = start + n h` (computed from `n`, never accumulated, so the points
+//! do not drift over long runs):
 //! 1. components are visited in an order derived from the connection graph: a component whose
 //!    outputs depend directly on its inputs (the controllers) comes after the components
 //!    feeding it (reference and plant); such a component gets its inputs before its outputs are
-//!    read;
+//!    read. Each visit is framed by [`Component::begin_exchange`] and
+//!    [`Component::end_exchange`] (an FMI 3.0 component with feedthrough exchanges in Event
+//!    Mode), and reads what is recorded at this point as well;
 //! 2. the inputs of the other components (the plant's `p_cmd`) are set from the values just
-//!    read, so they are held over `[t_n, t_n + h)`;
+//!    read, so they are held over `[t_n, t_n + h)`; nothing is read from them after that (FMI
+//!    3.0 forbids a get after a set in Step Mode): a recorded input shows the value set;
 //! 3. the point is recorded and the metrics updated;
-//! 4. every instance does `fmi2DoStep(t_n, h)`.
+//! 4. every instance steps from `t_n` to `t_n + h` (`fmi2DoStep`, `fmi3DoStep`).
 //!
 //! All buffers (value references, values, the recorded row) are allocated when the system is
 //! built, so a master step allocates nothing.
@@ -19,10 +24,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use fmi::fmi2::schema::Causality;
-use fmi::fmi2::{Fmi2Error, Fmi2Res};
 
+use crate::component::{Called, Component};
 use crate::error::{Error, FmuProblem, ScenarioProblem};
-use crate::instance::Instance;
 use crate::loader::{Fmu, VarType, Variable};
 use crate::logging;
 use crate::record::Recorder;
@@ -47,7 +51,7 @@ impl Wire {
             VarType::Real => Some(Wire::Real),
             VarType::Integer | VarType::Enumeration => Some(Wire::Integer),
             VarType::Boolean => Some(Wire::Boolean),
-            VarType::String => None,
+            VarType::String | VarType::Other(_) => None,
         }
     }
 }
@@ -60,24 +64,16 @@ struct Buffers {
     int_vr: Vec<u32>,
     int: Vec<i32>,
     bool_vr: Vec<u32>,
-    boolean: Vec<i32>,
+    boolean: Vec<bool>,
 }
 
 impl Buffers {
     /// Adds `vr` (once) and returns its slot.
     fn slot(&mut self, wire: Wire, vr: u32) -> usize {
-        let (vrs, len) = match wire {
-            Wire::Real => (&mut self.real_vr, &mut self.real),
-            Wire::Integer => return push_unique(&mut self.int_vr, &mut self.int, vr),
-            Wire::Boolean => return push_unique(&mut self.bool_vr, &mut self.boolean, vr),
-        };
-        match vrs.iter().position(|&v| v == vr) {
-            Some(i) => i,
-            None => {
-                vrs.push(vr);
-                len.push(0.0);
-                vrs.len() - 1
-            }
+        match wire {
+            Wire::Real => push_unique(&mut self.real_vr, &mut self.real, vr),
+            Wire::Integer => push_unique(&mut self.int_vr, &mut self.int, vr),
+            Wire::Boolean => push_unique(&mut self.bool_vr, &mut self.boolean, vr),
         }
     }
 
@@ -86,7 +82,7 @@ impl Buffers {
         match wire {
             Wire::Real => self.real[slot],
             Wire::Integer => f64::from(self.int[slot]),
-            Wire::Boolean => f64::from(self.boolean[slot]),
+            Wire::Boolean => f64::from(u8::from(self.boolean[slot])),
         }
     }
 
@@ -95,12 +91,12 @@ impl Buffers {
     }
 }
 
-fn push_unique(vrs: &mut Vec<u32>, values: &mut Vec<i32>, vr: u32) -> usize {
+fn push_unique<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32) -> usize {
     match vrs.iter().position(|&v| v == vr) {
         Some(i) => i,
         None => {
             vrs.push(vr);
-            values.push(0);
+            values.push(T::default());
             vrs.len() - 1
         }
     }
@@ -110,10 +106,20 @@ fn push_unique(vrs: &mut Vec<u32>, values: &mut Vec<i32>, vr: u32) -> usize {
 #[derive(Debug, Clone, Copy)]
 struct Slot {
     comp: usize,
-    /// Read every step (connections, metrics) or only on recorded steps.
-    every_step: bool,
+    source: Source,
     wire: Wire,
     index: usize,
+}
+
+/// The buffers a [`Slot`] points into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Source {
+    /// Read at every communication point (connections, metrics).
+    Reads,
+    /// Read only at recorded points.
+    Recorded,
+    /// A connected input: the value the master set.
+    Inputs,
 }
 
 /// A start value to set before initialization.
@@ -317,14 +323,9 @@ impl<'f> System<'f> {
         let mut acc: Vec<(f64, f64, u64)> = vec![(0.0, 0.0, 0); self.metrics.len()];
         for n in 0..=self.steps {
             let t = self.start + n as f64 * self.step;
-            self.exchange(&mut live, t)?;
             let recorded_step = n.is_multiple_of(self.record_every) || n == self.steps;
+            self.exchange(&mut live, t, recorded_step)?;
             if recorded_step {
-                for (ci, comp) in self.comps.iter().enumerate() {
-                    if !comp.recorded.is_empty() {
-                        read(&mut live[ci], &comp.name, t)?;
-                    }
-                }
                 for (value, probe) in row.iter_mut().zip(&self.probes) {
                     *value = slot_value(&live, probe);
                 }
@@ -344,23 +345,13 @@ impl<'f> System<'f> {
                 break;
             }
             for (live, comp) in live.iter_mut().zip(&self.comps) {
-                check(
-                    live.instance.do_step(t, self.step, true),
-                    &comp.name,
-                    "fmi2DoStep",
-                    t,
-                )?;
+                check(live.instance.step(t, self.step), &comp.name, t)?;
             }
         }
         recorder.end().map_err(|e| Error::io(recorder.path(), e))?;
         let t_end = self.start + self.steps as f64 * self.step;
         for (live, comp) in live.iter_mut().zip(&self.comps) {
-            check(
-                live.instance.terminate(),
-                &comp.name,
-                "fmi2Terminate",
-                t_end,
-            )?;
+            check(live.instance.terminate(), &comp.name, t_end)?;
         }
         kept.live = live;
         kept.fmus.clear();
@@ -387,7 +378,7 @@ impl<'f> System<'f> {
         })
     }
 
-    /// Instances ready for a run, initialized: those in `kept` after `fmi2Reset` when they
+    /// Instances ready for a run, initialized: those in `kept` after a reset when they
     /// belong to the same components, else new ones.
     fn prepare(&self, kept: &mut Instances<'f>) -> Result<Vec<Live>, Error> {
         let fits = kept.fmus.len() == self.comps.len()
@@ -403,7 +394,7 @@ impl<'f> System<'f> {
         let mut instances = Vec::with_capacity(self.comps.len());
         if fits {
             for (mut live, comp) in reused.into_iter().zip(&self.comps) {
-                check(live.instance.reset(), &comp.name, "fmi2Reset", self.start)?;
+                check(live.instance.reset(), &comp.name, self.start)?;
                 instances.push(live.instance);
             }
         } else {
@@ -416,25 +407,17 @@ impl<'f> System<'f> {
     }
 
     /// Sets every component's start values and initializes it.
-    fn initialize(&self, instances: Vec<Instance>) -> Result<Vec<Live>, Error> {
+    fn initialize(&self, instances: Vec<Box<dyn Component>>) -> Result<Vec<Live>, Error> {
         let mut live = Vec::with_capacity(self.comps.len());
         for (mut instance, comp) in instances.into_iter().zip(&self.comps) {
             for (name, param) in &comp.params {
-                let (call, status) = match param {
-                    Param::Real(vr, x) => ("fmi2SetReal", instance.set_real(&[*vr], &[*x])),
-                    Param::Integer(vr, i) => {
-                        ("fmi2SetInteger", instance.set_integer(&[*vr], &[*i]))
-                    }
-                    Param::Boolean(vr, b) => (
-                        "fmi2SetBoolean",
-                        instance.set_boolean(&[*vr], &[i32::from(*b)]),
-                    ),
-                    Param::String(vr, s) => (
-                        "fmi2SetString",
-                        instance.set_string(&[*vr], std::slice::from_ref(s)),
-                    ),
+                let status = match param {
+                    Param::Real(vr, x) => instance.set_real(&[*vr], &[*x]),
+                    Param::Integer(vr, i) => instance.set_integer(&[*vr], &[*i]),
+                    Param::Boolean(vr, b) => instance.set_boolean(&[*vr], &[*b]),
+                    Param::String(vr, s) => instance.set_string(&[*vr], std::slice::from_ref(s)),
                 };
-                check(status, &comp.name, call, self.start).map_err(|e| match e {
+                check(status, &comp.name, self.start).map_err(|e| match e {
                     Error::Simulation {
                         instance,
                         call,
@@ -452,15 +435,8 @@ impl<'f> System<'f> {
                 })?;
             }
             check(
-                instance.setup_experiment(None, self.start, Some(self.stop)),
+                instance.enter_initialization(None, self.start, Some(self.stop)),
                 &comp.name,
-                "fmi2SetupExperiment",
-                self.start,
-            )?;
-            check(
-                instance.enter_initialization_mode(),
-                &comp.name,
-                "fmi2EnterInitializationMode",
                 self.start,
             )?;
             live.push(Live {
@@ -471,25 +447,27 @@ impl<'f> System<'f> {
             });
         }
         for (live, comp) in live.iter_mut().zip(&self.comps) {
-            check(
-                live.instance.exit_initialization_mode(),
-                &comp.name,
-                "fmi2ExitInitializationMode",
-                self.start,
-            )?;
+            check(live.instance.exit_initialization(), &comp.name, self.start)?;
         }
         Ok(live)
     }
 
-    /// Steps 1 and 2 of the master algorithm at communication point `t`.
-    fn exchange(&self, live: &mut [Live], t: f64) -> Result<(), Error> {
+    /// Steps 1 and 2 of the master algorithm at communication point `t`; `recorded`: this
+    /// point is recorded.
+    #[inline]
+    fn exchange(&self, live: &mut [Live], t: f64, recorded: bool) -> Result<(), Error> {
         for &ci in &self.order {
-            if self.comps[ci].feedthrough {
+            let comp = &self.comps[ci];
+            check(live[ci].instance.begin_exchange(t), &comp.name, t)?;
+            if comp.feedthrough {
                 self.set_inputs(live, ci, t)?;
             }
-            let comp = &self.comps[ci];
             let l = &mut live[ci];
-            get(&mut l.instance, &mut l.reads, &comp.name, t)?;
+            get(&mut *l.instance, &mut l.reads, &comp.name, t)?;
+            if recorded && !comp.recorded.is_empty() {
+                get(&mut *l.instance, &mut l.recorded, &comp.name, t)?;
+            }
+            check(l.instance.end_exchange(t), &comp.name, t)?;
         }
         for ci in 0..self.comps.len() {
             if !self.comps[ci].feedthrough {
@@ -520,26 +498,15 @@ impl<'f> System<'f> {
         let l = &mut live[ci];
         let b = &l.inputs;
         if !b.real_vr.is_empty() {
-            check(
-                l.instance.set_real(&b.real_vr, &b.real),
-                &comp.name,
-                "fmi2SetReal",
-                t,
-            )?;
+            check(l.instance.set_real(&b.real_vr, &b.real), &comp.name, t)?;
         }
         if !b.int_vr.is_empty() {
-            check(
-                l.instance.set_integer(&b.int_vr, &b.int),
-                &comp.name,
-                "fmi2SetInteger",
-                t,
-            )?;
+            check(l.instance.set_integer(&b.int_vr, &b.int), &comp.name, t)?;
         }
         if !b.bool_vr.is_empty() {
             check(
                 l.instance.set_boolean(&b.bool_vr, &b.boolean),
                 &comp.name,
-                "fmi2SetBoolean",
                 t,
             )?;
         }
@@ -569,7 +536,7 @@ impl Instances<'_> {
 /// The run-time state of one component.
 #[derive(Debug)]
 struct Live {
-    instance: Instance,
+    instance: Box<dyn Component>,
     inputs: Buffers,
     reads: Buffers,
     recorded: Buffers,
@@ -578,85 +545,48 @@ struct Live {
 #[inline]
 fn slot_value(live: &[Live], slot: &Slot) -> f64 {
     let l = &live[slot.comp];
-    if slot.every_step {
-        l.reads.get(slot.wire, slot.index)
-    } else {
-        l.recorded.get(slot.wire, slot.index)
+    match slot.source {
+        Source::Reads => l.reads.get(slot.wire, slot.index),
+        Source::Recorded => l.recorded.get(slot.wire, slot.index),
+        Source::Inputs => l.inputs.get(slot.wire, slot.index),
     }
 }
 
-fn get(instance: &mut Instance, b: &mut Buffers, name: &str, t: f64) -> Result<(), Error> {
+#[inline]
+fn get(instance: &mut dyn Component, b: &mut Buffers, name: &str, t: f64) -> Result<(), Error> {
     if !b.real_vr.is_empty() {
-        check(
-            instance.get_real(&b.real_vr, &mut b.real),
-            name,
-            "fmi2GetReal",
-            t,
-        )?;
+        check(instance.get_real(&b.real_vr, &mut b.real), name, t)?;
     }
     if !b.int_vr.is_empty() {
-        check(
-            instance.get_integer(&b.int_vr, &mut b.int),
-            name,
-            "fmi2GetInteger",
-            t,
-        )?;
+        check(instance.get_integer(&b.int_vr, &mut b.int), name, t)?;
     }
     if !b.bool_vr.is_empty() {
-        check(
-            instance.get_boolean(&b.bool_vr, &mut b.boolean),
-            name,
-            "fmi2GetBoolean",
-            t,
-        )?;
+        check(instance.get_boolean(&b.bool_vr, &mut b.boolean), name, t)?;
     }
     Ok(())
 }
 
-fn read(live: &mut Live, name: &str, t: f64) -> Result<(), Error> {
-    get(&mut live.instance, &mut live.recorded, name, t)
-}
-
-/// Turns an FMI status into a result; OK and Warning continue, anything else stops the run
-/// with what the FMU logged. Inlined, with the failure out of line: it follows every FMI call
-/// of a step.
+/// Turns the result of a component call into the run's; OK and Warning continue, anything else
+/// stops the run with what the FMU logged. Inlined, with the failure out of line: it follows
+/// every FMI call of a step.
 #[inline]
-fn check(
-    status: Result<Fmi2Res, Fmi2Error>,
-    instance: &str,
-    call: &'static str,
-    time: f64,
-) -> Result<(), Error> {
-    match status {
-        Ok(Fmi2Res::OK | Fmi2Res::Warning) => Ok(()),
-        failed => Err(failure(failed, instance, call, time)),
+fn check(called: Called, instance: &str, time: f64) -> Result<(), Error> {
+    match called {
+        Ok(()) => Ok(()),
+        Err(failed) => Err(failure(failed, instance, time)),
     }
 }
 
 #[cold]
 #[inline(never)]
-fn failure(
-    status: Result<Fmi2Res, Fmi2Error>,
-    instance: &str,
-    call: &'static str,
-    time: f64,
-) -> Error {
-    let status = match status {
-        Ok(Fmi2Res::OK) => "fmi2OK",
-        Ok(Fmi2Res::Warning) => "fmi2Warning",
-        Ok(Fmi2Res::Pending) => "fmi2Pending",
-        Err(Fmi2Error::Discard) => "fmi2Discard",
-        Err(Fmi2Error::Error) => "fmi2Error",
-        Err(Fmi2Error::Fatal) => "fmi2Fatal",
-        Err(Fmi2Error::TypesPlatformMismatch(_)) => "a types-platform mismatch",
-    };
+fn failure(failed: crate::component::Failed, instance: &str, time: f64) -> Error {
     let message = logging::take_last_message(instance)
         .map(|m| crate::loader::one_line(&m))
         .unwrap_or_else(|| "the FMU logged no message (try --log debug)".to_owned());
     Error::Simulation {
         instance: instance.to_owned(),
-        call,
-        status: status.to_owned(),
+        call: failed.call,
+        status: failed.status.to_owned(),
         time,
         message,
     }
@@ -733,13 +663,7 @@ fn component<'f>(
         return Err(bad(ScenarioProblem::BadComponentName(c.name.clone())));
     }
     let fmu = fmus.fmu(&c.fmu)?;
-    let once = fmu
-        .model_description()
-        .co_simulation
-        .as_ref()
-        .and_then(|cs| cs.can_be_instantiated_only_once_per_process)
-        .unwrap_or(false);
-    if once && comps.iter().any(|k: &Comp| std::ptr::eq(k.fmu, fmu)) {
+    if fmu.once_per_process() && comps.iter().any(|k: &Comp| std::ptr::eq(k.fmu, fmu)) {
         return Err(bad(ScenarioProblem::OncePerProcess(fmu.file_name())));
     }
     let mut params = Vec::with_capacity(c.parameters.len());
@@ -889,7 +813,7 @@ fn connect(
         let index = comps[si].reads.slot(swire, svar.vr);
         let src = Slot {
             comp: si,
-            every_step: true,
+            source: Source::Reads,
             wire: swire,
             index,
         };
@@ -929,7 +853,7 @@ fn metric_plans(
             let index = comps[ci].reads.slot(wire, var.vr);
             Ok::<_, Error>(Slot {
                 comp: ci,
-                every_step: true,
+                source: Source::Reads,
                 wire,
                 index,
             })
@@ -971,26 +895,20 @@ fn probes(
     let mut probes = Vec::with_capacity(labels.len());
     for label in &labels {
         let (ci, var, wire) = resolve(comps, label, origin)?;
-        // A value read every step anyway is recorded from that read; inputs are read
-        // after they are set, so they show the value held over the coming step.
-        let read = if var.causality == Causality::Input {
-            None
+        // A connected input shows the value set, held over the coming step; a value read every
+        // step anyway is recorded from that read; anything else is read at recorded points.
+        let set = if var.causality == Causality::Input {
+            position(&comps[ci].inputs, wire, var.vr).map(|i| (Source::Inputs, i))
         } else {
-            position(&comps[ci].reads, wire, var.vr)
+            position(&comps[ci].reads, wire, var.vr).map(|i| (Source::Reads, i))
         };
-        let slot = match read {
-            Some(index) => Slot {
-                comp: ci,
-                every_step: true,
-                wire,
-                index,
-            },
-            None => Slot {
-                comp: ci,
-                every_step: false,
-                wire,
-                index: comps[ci].recorded.slot(wire, var.vr),
-            },
+        let (source, index) =
+            set.unwrap_or_else(|| (Source::Recorded, comps[ci].recorded.slot(wire, var.vr)));
+        let slot = Slot {
+            comp: ci,
+            source,
+            wire,
+            index,
         };
         probes.push(slot);
     }

@@ -125,10 +125,10 @@ fn corrupt_fmu() {
 }
 
 #[test]
-fn model_description_not_fmi_2() {
+fn model_description_neither_fmi_2_nor_3() {
     let dir = tempfile::tempdir().unwrap();
     let lib = std::fs::read(decay_library()).unwrap();
-    let xml = DECAY_XML.replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"");
+    let xml = DECAY_XML.replace("fmiVersion=\"2.0\"", "fmiVersion=\"1.0\"");
     let fmu = decay_fmu_with(
         dir.path(),
         "Decay.fmu",
@@ -141,7 +141,7 @@ fn model_description_not_fmi_2() {
     assert_eq!(
         line,
         format!(
-            "error: {}: fmiVersion is \"3.0\", not FMI 2.0",
+            "error: {}: fmiVersion is \"1.0\", not FMI 2.0 or 3.0",
             fmu.display()
         )
     );

@@ -12,7 +12,7 @@ use super::{
     PAMSIM_ANNOTATION, SspProblem,
 };
 use crate::error::{Error, ScenarioProblem};
-use crate::loader::{Fmu, VarType};
+use crate::loader::{Fmu, UnitDefinition, VarType};
 use crate::scenario::{Scenario, Value};
 
 /// The name of the scenario's own parameter set: `resources/parameters.ssv`.
@@ -468,8 +468,9 @@ impl System<'_> {
                         VarType::Boolean => "<ssc:Boolean/>".to_owned(),
                         VarType::String => "<ssc:String/>".to_owned(),
                         // ssc:Enumeration must name an ssd:Enumerations entry; without the type
-                        // element the FMU's own type applies.
-                        VarType::Enumeration => String::new(),
+                        // element the FMU's own type applies, as for the FMI 3.0 types SSP 1.0
+                        // has no word for.
+                        VarType::Enumeration | VarType::Other(_) => String::new(),
                     };
                     let description = v
                         .description
@@ -570,35 +571,19 @@ impl System<'_> {
 fn unit_definitions(fmus: &[(PathBuf, Fmu)], units: &[String]) -> Vec<String> {
     let mut out = Vec::new();
     for unit in units {
-        let found = fmus.iter().find_map(|(_, fmu)| {
-            fmu.model_description()
-                .unit_definitions
-                .as_ref()
-                .and_then(|d| d.units.iter().find(|u| u.name == *unit))
-                .and_then(|u| u.base_unit.as_ref())
-        });
+        let found = fmus.iter().find_map(|(_, fmu)| fmu.unit_definition(unit));
         let Some(base) = found else { continue };
         let mut attrs = String::new();
-        let exponents = [
-            ("kg", base.kg),
-            ("m", base.m),
-            ("s", base.s),
-            ("A", base.a),
-            ("K", base.k),
-            ("mol", base.mol),
-            ("cd", base.cd),
-            ("rad", base.rad),
-        ];
-        for (name, value) in exponents {
-            if let Some(v) = value.filter(|v| *v != 0) {
-                let _ = write!(attrs, r#" {name}="{v}""#);
+        for (name, value) in UnitDefinition::BASE_UNITS.iter().zip(base.exponents) {
+            if value != 0 {
+                let _ = write!(attrs, r#" {name}="{value}""#);
             }
         }
-        if let Some(f) = base.factor.filter(|f| *f != 1.0) {
-            let _ = write!(attrs, r#" factor="{}""#, double(f));
+        if base.factor != 1.0 {
+            let _ = write!(attrs, r#" factor="{}""#, double(base.factor));
         }
-        if let Some(o) = base.offset.filter(|o| *o != 0.0) {
-            let _ = write!(attrs, r#" offset="{}""#, double(o));
+        if base.offset != 0.0 {
+            let _ = write!(attrs, r#" offset="{}""#, double(base.offset));
         }
         out.push(format!(
             r#"<ssc:Unit name="{}"><ssc:BaseUnit{attrs}/></ssc:Unit>"#,

@@ -1,0 +1,88 @@
+//! What the master steps: one instance of a unit, whatever standard or interface it speaks.
+//!
+//! [`crate::master`] drives every component through [`Component`] alone: values by value
+//! reference, initialization with start, stop and tolerance, the exchange at a communication
+//! point, the step and the end. FMI 2.0 co-simulation instances ([`crate::instance`]) and FMI 3.0
+//! co-simulation instances ([`crate::instance3`]) implement it; another kind of unit (a Model
+//! Exchange FMU under an integrator of this library) plugs in by implementing it and being
+//! returned from [`crate::loader::Fmu::instantiate`].
+//!
+//! A trait rather than an enum of instance kinds: a new kind adds one `impl` and touches no match
+//! of the master, and the cost, one indirect call per FMI call, is nothing beside the FMI call
+//! itself. Every method is called in the master's hot path with buffers the master owns, so
+//! implementations must not allocate there.
+
+/// An FMU call that did not succeed: the C function called and the status it returned, by their
+/// names in the standard (`"fmi3DoStep"`, `"fmi3Discard"`). OK and Warning are success.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Failed {
+    /// The function, e.g. `fmi2GetReal`.
+    pub call: &'static str,
+    /// The status it returned, e.g. `fmi2Error`, or what else went wrong (`a status outside
+    /// fmi3Status`).
+    pub status: &'static str,
+}
+
+/// Result of one call of a [`Component`].
+pub type Called = Result<(), Failed>;
+
+/// One instance of a unit that the master initializes, exchanges values with and steps.
+///
+/// The master calls, per run:
+/// 1. [`Component::set_real`] and the other setters for start values;
+/// 2. [`Component::enter_initialization`], then, once every component is there,
+///    [`Component::exit_initialization`];
+/// 3. at every communication point `t`: [`Component::begin_exchange`], the setters of its inputs
+///    (for a component with direct feedthrough) and the getters of its outputs,
+///    [`Component::end_exchange`]; the setters of the other components' inputs follow, and no
+///    getter is called on a component after its inputs were set at that point;
+/// 4. [`Component::step`] from `t` to `t + h`, except after the last point;
+/// 5. [`Component::terminate`]; a later run may call [`Component::reset`] and start again at 1.
+///
+/// Slices of value references and values passed together have the same length (the master's
+/// buffers); an implementation returns [`Failed`] rather than panicking when they do not.
+pub trait Component: std::fmt::Debug {
+    /// The instance name given at instantiation.
+    fn name(&self) -> &str;
+    /// Sets Float64 (FMI 2.0: Real) values.
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Called;
+    /// Sets Int32 (FMI 2.0: Integer, Enumeration) values.
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Called;
+    /// Sets Boolean values.
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Called;
+    /// Sets String values.
+    fn set_string(&mut self, vrs: &[u32], values: &[std::ffi::CString]) -> Called;
+    /// Gets Float64 (Real) values.
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Called;
+    /// Gets Int32 (Integer, Enumeration) values.
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Called;
+    /// Gets Boolean values.
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Called;
+    /// Enters Initialization Mode for a run from `start` to `stop` (FMI 2.0: with
+    /// `fmi2SetupExperiment` before).
+    fn enter_initialization(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Called;
+    /// Leaves Initialization Mode.
+    fn exit_initialization(&mut self) -> Called;
+    /// Before the inputs of communication point `t` are set (FMI 3.0 with Event Mode: enters it).
+    fn begin_exchange(&mut self, t: f64) -> Called {
+        let _ = t;
+        Ok(())
+    }
+    /// After the outputs of communication point `t` were read (FMI 3.0 with Event Mode: updates
+    /// the discrete states and enters Step Mode).
+    fn end_exchange(&mut self, t: f64) -> Called {
+        let _ = t;
+        Ok(())
+    }
+    /// Advances from `t` to `t + h` with the inputs held.
+    fn step(&mut self, t: f64, h: f64) -> Called;
+    /// Ends the run.
+    fn terminate(&mut self) -> Called;
+    /// Back to the state after instantiation, for another run.
+    fn reset(&mut self) -> Called;
+}

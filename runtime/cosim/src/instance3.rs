@@ -1,0 +1,450 @@
+//! FMI 3.0 co-simulation instances created with this library's own log callback.
+//!
+//! The `fmi` crate's FMI 3.0 instances panic inside an `extern "C"` function when an FMU logs or
+//! returns a status outside `fmi3Status`, and give the FMU no instance environment. An
+//! [`Instance3`] is made through the same binding (the `fmi` crate's `dlopen` of the library,
+//! [`fmi::fmi3::binding::Fmi3Binding`]) with the callback [`log_message`], whose instance
+//! environment is the instance's name: any status is accepted and the message reaches the `log`
+//! facade as an FMI 2.0 instance's does ([`crate::instance::deliver`]).
+//!
+//! The FMI 3.0 co-simulation state machine, as the master drives it (FMI 3.0, section 4.2):
+//! `fmi3InstantiateCoSimulation` -> Instantiated -> `fmi3EnterInitializationMode` -> `fmi3ExitInitializationMode`
+//! -> Step Mode, or Event Mode when the instance was made with `eventModeUsed`. In Step Mode a
+//! get after a set needs `fmi3DoStep` in between, so a component whose outputs depend on its
+//! inputs at the same instant (direct feedthrough) is made with `eventModeUsed` and exchanges
+//! in Event Mode at every communication point: `fmi3EnterEventMode` (not at the first point,
+//! where it is in Event Mode already), set, get, `fmi3UpdateDiscreteStates` until no discrete
+//! state needs an update, `fmi3EnterStepMode`, then `fmi3DoStep`. Every other component is made
+//! without Event Mode and never leaves Step Mode. Booleans go through a byte buffer, so a
+//! value other than 0 or 1 written by an FMU is read as true rather than as an invalid `bool`.
+
+use std::ffi::{CStr, CString, c_char};
+
+use fmi::fmi3::binding::{self, Fmi3Binding};
+
+use crate::component::{Called, Component, Failed};
+use crate::instance::{InstantiateFailure, deliver, same_length};
+
+/// Most `fmi3UpdateDiscreteStates` calls at one instant before the master gives up: an FMU
+/// that keeps asking for another update iterates forever (FMI 3.0 leaves the bound to the
+/// importer).
+const MAX_DISCRETE_UPDATES: usize = 100;
+
+/// The log callback given to every FMI 3.0 instance. `environment` is the instance's name (a
+/// `String` kept alive by the instance). Never unwinds ([`deliver`]).
+unsafe extern "C" fn log_message(
+    environment: binding::fmi3InstanceEnvironment,
+    status: binding::fmi3Status,
+    category: binding::fmi3String,
+    message: binding::fmi3String,
+) {
+    let text = |p: *const c_char| -> String {
+        if p.is_null() {
+            return String::new();
+        }
+        // SAFETY: the FMU passes NUL-terminated strings valid for the duration of the call
+        // (FMI 3.0, fmi3LogMessageCallback), and `p` was checked to be non-null.
+        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    };
+    let _ = category;
+    let message = text(message);
+    let name = if environment.is_null() {
+        ""
+    } else {
+        // SAFETY: every instance of this module passes a pointer to its own boxed `String`,
+        // which lives until after fmi3FreeInstance; FMI 3.0 hands that pointer back unchanged.
+        unsafe { &*(environment as *const String) }.as_str()
+    };
+    deliver(name, log_level(status), &message);
+}
+
+/// The log level of a message of status `status`, as for FMI 2.0 messages.
+fn log_level(status: binding::fmi3Status) -> (log::Level, String) {
+    match status {
+        binding::fmi3Status_fmi3OK => (log::Level::Info, String::new()),
+        binding::fmi3Status_fmi3Warning => (log::Level::Warn, String::new()),
+        binding::fmi3Status_fmi3Discard => (log::Level::Trace, String::new()),
+        binding::fmi3Status_fmi3Error | binding::fmi3Status_fmi3Fatal => {
+            (log::Level::Error, String::new())
+        }
+        _ => (
+            log::Level::Warn,
+            " (logged with a status outside fmi3Status)".into(),
+        ),
+    }
+}
+
+/// Maps a status returned by the FMU function `call`; OK and Warning succeed.
+#[inline]
+fn status(call: &'static str, raw: binding::fmi3Status) -> Called {
+    match raw {
+        binding::fmi3Status_fmi3OK | binding::fmi3Status_fmi3Warning => Ok(()),
+        _ => Err(Failed {
+            call,
+            status: status_name(raw),
+        }),
+    }
+}
+
+#[cold]
+fn status_name(raw: binding::fmi3Status) -> &'static str {
+    match raw {
+        binding::fmi3Status_fmi3OK => "fmi3OK",
+        binding::fmi3Status_fmi3Warning => "fmi3Warning",
+        binding::fmi3Status_fmi3Discard => "fmi3Discard",
+        binding::fmi3Status_fmi3Error => "fmi3Error",
+        binding::fmi3Status_fmi3Fatal => "fmi3Fatal",
+        _ => "a status outside fmi3Status",
+    }
+}
+
+/// The status [`same_length`] reports for FMI 3.0 calls.
+const ERROR: &str = "fmi3Error";
+
+/// One FMI 3.0 co-simulation instance; `fmi3FreeInstance` runs on drop.
+pub struct Instance3 {
+    binding: Fmi3Binding,
+    instance: binding::fmi3Instance,
+    /// `eventModeUsed` of `fmi3InstantiateCoSimulation`: the instance exchanges in Event Mode.
+    event_mode: bool,
+    /// In Event Mode now (after `fmi3ExitInitializationMode` with Event Mode, or
+    /// [`Component::begin_exchange`]).
+    in_event_mode: bool,
+    /// Bytes of the last Boolean get or set.
+    booleans: Vec<u8>,
+    /// The instance name, and the instance environment of the log callback: boxed so that it
+    /// does not move while the FMU holds the pointer.
+    name: Box<String>,
+}
+
+impl std::fmt::Debug for Instance3 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Instance3")
+            .field("name", &self.name)
+            .field("event_mode", &self.event_mode)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Instance3 {
+    /// Calls `fmi3InstantiateCoSimulation` through `binding`, whose library exports every
+    /// function this type calls (the loader checks that before it hands a binding out).
+    /// `resource_path` is the absolute path of `resources/` with a trailing separator.
+    pub(crate) fn new(
+        binding: Fmi3Binding,
+        name: &str,
+        token: &str,
+        resource_path: &str,
+        logging_on: bool,
+        event_mode: bool,
+    ) -> Result<Instance3, InstantiateFailure> {
+        let c = |s: &str| CString::new(s).map_err(|_| InstantiateFailure::Nul);
+        let (c_name, c_token, c_resources) = (c(name)?, c(token)?, c(resource_path)?);
+        let owner = Box::new(name.to_owned());
+        let environment = &*owner as *const String as binding::fmi3InstanceEnvironment;
+        // SAFETY: the strings are NUL-terminated and outlive the call; `environment` points to
+        // the boxed name, kept in the returned instance until after fmi3FreeInstance; no
+        // intermediate variables are requested (null pointer, count 0); the binding exports
+        // fmi3InstantiateCoSimulation (checked by the loader).
+        let instance = unsafe {
+            binding.fmi3InstantiateCoSimulation(
+                c_name.as_ptr(),
+                c_token.as_ptr(),
+                c_resources.as_ptr(),
+                false,
+                logging_on,
+                event_mode,
+                false,
+                std::ptr::null(),
+                0,
+                environment,
+                Some(log_message),
+                None,
+            )
+        };
+        if instance.is_null() {
+            return Err(InstantiateFailure::Null);
+        }
+        Ok(Instance3 {
+            binding,
+            instance,
+            event_mode,
+            in_event_mode: false,
+            booleans: Vec::new(),
+            name: owner,
+        })
+    }
+
+    /// `fmi3UpdateDiscreteStates` until no discrete state needs another update, then
+    /// `fmi3EnterStepMode`.
+    fn leave_event_mode(&mut self) -> Called {
+        const CALL: &str = "fmi3UpdateDiscreteStates";
+        for _ in 0..MAX_DISCRETE_UPDATES {
+            let (mut again, mut terminate, mut nominals, mut values, mut defined) =
+                (0u8, 0u8, 0u8, 0u8, 0u8);
+            let mut next_time = 0.0;
+            let flag = |b: &mut u8| b as *mut u8 as *mut bool;
+            // SAFETY: every out-argument points to a local that outlives the call (a byte in
+            // place of an `fmi3Boolean`, so that any value the FMU writes is read as a byte);
+            // `instance` is live.
+            status(CALL, unsafe {
+                self.binding.fmi3UpdateDiscreteStates(
+                    self.instance,
+                    flag(&mut again),
+                    flag(&mut terminate),
+                    flag(&mut nominals),
+                    flag(&mut values),
+                    flag(&mut defined),
+                    &mut next_time,
+                )
+            })?;
+            if terminate != 0 {
+                return Err(Failed {
+                    call: CALL,
+                    status: "terminateSimulation = true",
+                });
+            }
+            if again == 0 {
+                self.in_event_mode = false;
+                // SAFETY: `instance` is live.
+                return status("fmi3EnterStepMode", unsafe {
+                    self.binding.fmi3EnterStepMode(self.instance)
+                });
+            }
+        }
+        Err(Failed {
+            call: CALL,
+            status: "discreteStatesNeedUpdate = true after 100 calls",
+        })
+    }
+}
+
+impl Component for Instance3 {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn enter_initialization(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Called {
+        // SAFETY: `instance` is a live instance of this binding (freed only on drop).
+        status("fmi3EnterInitializationMode", unsafe {
+            self.binding.fmi3EnterInitializationMode(
+                self.instance,
+                tolerance.is_some(),
+                tolerance.unwrap_or(0.0),
+                start,
+                stop.is_some(),
+                stop.unwrap_or(0.0),
+            )
+        })
+    }
+
+    fn exit_initialization(&mut self) -> Called {
+        // SAFETY: `instance` is live.
+        status("fmi3ExitInitializationMode", unsafe {
+            self.binding.fmi3ExitInitializationMode(self.instance)
+        })?;
+        self.in_event_mode = self.event_mode;
+        Ok(())
+    }
+
+    #[inline]
+    fn begin_exchange(&mut self, _t: f64) -> Called {
+        if !self.event_mode || self.in_event_mode {
+            return Ok(());
+        }
+        // SAFETY: `instance` is live.
+        status("fmi3EnterEventMode", unsafe {
+            self.binding.fmi3EnterEventMode(self.instance)
+        })?;
+        self.in_event_mode = true;
+        Ok(())
+    }
+
+    #[inline]
+    fn end_exchange(&mut self, _t: f64) -> Called {
+        if self.in_event_mode {
+            self.leave_event_mode()
+        } else {
+            Ok(())
+        }
+    }
+
+    /// `fmi3DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true)`. Early return is not
+    /// allowed (the instance is made with `earlyReturnAllowed = false`); a step that ends
+    /// elsewhere than `t + h`, asks for event handling without Event Mode or asks to terminate
+    /// is refused.
+    #[inline]
+    fn step(&mut self, t: f64, h: f64) -> Called {
+        const CALL: &str = "fmi3DoStep";
+        let (mut event, mut terminate, mut early) = (0u8, 0u8, 0u8);
+        let mut last = t;
+        let flag = |b: &mut u8| b as *mut u8 as *mut bool;
+        // SAFETY: the out-arguments point to locals that outlive the call (bytes in place of
+        // `fmi3Boolean`s, as in `leave_event_mode`); `instance` is live.
+        status(CALL, unsafe {
+            self.binding.fmi3DoStep(
+                self.instance,
+                t,
+                h,
+                true,
+                flag(&mut event),
+                flag(&mut terminate),
+                flag(&mut early),
+                &mut last,
+            )
+        })?;
+        let refused = |status| Err(Failed { call: CALL, status });
+        if terminate != 0 {
+            return refused("terminateSimulation = true");
+        }
+        if early != 0 {
+            return refused("earlyReturn = true, which was not allowed");
+        }
+        if event != 0 && !self.event_mode {
+            return refused("eventHandlingNeeded = true without Event Mode");
+        }
+        Ok(())
+    }
+
+    fn terminate(&mut self) -> Called {
+        // SAFETY: `instance` is live.
+        status("fmi3Terminate", unsafe {
+            self.binding.fmi3Terminate(self.instance)
+        })
+    }
+
+    fn reset(&mut self) -> Called {
+        self.in_event_mode = false;
+        // SAFETY: `instance` is live.
+        status("fmi3Reset", unsafe {
+            self.binding.fmi3Reset(self.instance)
+        })
+    }
+
+    #[inline]
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Called {
+        same_length("fmi3GetFloat64", vrs, values, ERROR)?;
+        // SAFETY: both slices hold `vrs.len()` elements (nValues = nValueReferences: scalars),
+        // checked above; `instance` is live.
+        status("fmi3GetFloat64", unsafe {
+            self.binding.fmi3GetFloat64(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+                values.len(),
+            )
+        })
+    }
+
+    #[inline]
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Called {
+        same_length("fmi3GetInt32", vrs, values, ERROR)?;
+        // SAFETY: as in `get_real`.
+        status("fmi3GetInt32", unsafe {
+            self.binding.fmi3GetInt32(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+                values.len(),
+            )
+        })
+    }
+
+    /// `fmi3GetBoolean` through the instance's byte buffer (it grows on the first call only).
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Called {
+        same_length("fmi3GetBoolean", vrs, values, ERROR)?;
+        self.booleans.resize(vrs.len(), 0);
+        // SAFETY: `vrs` and `booleans` hold `vrs.len()` elements (checked and resized above);
+        // the FMU writes one byte per value, read back as bytes; `instance` is live.
+        status("fmi3GetBoolean", unsafe {
+            self.binding.fmi3GetBoolean(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                self.booleans.as_mut_ptr() as *mut bool,
+                vrs.len(),
+            )
+        })?;
+        for (v, &b) in values.iter_mut().zip(&self.booleans) {
+            *v = b != 0;
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Called {
+        same_length("fmi3SetFloat64", vrs, values, ERROR)?;
+        // SAFETY: as in `get_real`.
+        status("fmi3SetFloat64", unsafe {
+            self.binding.fmi3SetFloat64(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+                values.len(),
+            )
+        })
+    }
+
+    #[inline]
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Called {
+        same_length("fmi3SetInt32", vrs, values, ERROR)?;
+        // SAFETY: as in `get_real`.
+        status("fmi3SetInt32", unsafe {
+            self.binding.fmi3SetInt32(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+                values.len(),
+            )
+        })
+    }
+
+    #[inline]
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Called {
+        same_length("fmi3SetBoolean", vrs, values, ERROR)?;
+        // SAFETY: as in `get_real`; `values` are valid `bool`s.
+        status("fmi3SetBoolean", unsafe {
+            self.binding.fmi3SetBoolean(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+                values.len(),
+            )
+        })
+    }
+
+    /// `fmi3SetString` (start values only: it allocates the array of pointers).
+    fn set_string(&mut self, vrs: &[u32], values: &[CString]) -> Called {
+        same_length("fmi3SetString", vrs, values, ERROR)?;
+        let pointers: Vec<*const c_char> = values.iter().map(|s| s.as_ptr()).collect();
+        // SAFETY: `vrs` and `pointers` hold `vrs.len()` elements, checked above; each pointer is
+        // a NUL-terminated string that `values` keeps alive for the call; `instance` is live.
+        status("fmi3SetString", unsafe {
+            self.binding.fmi3SetString(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                pointers.as_ptr(),
+                pointers.len(),
+            )
+        })
+    }
+}
+
+impl Drop for Instance3 {
+    fn drop(&mut self) {
+        // SAFETY: `instance` came from fmi3InstantiateCoSimulation of this binding and is freed
+        // once, here; the boxed name (the log environment) is dropped after this call.
+        unsafe { self.binding.fmi3FreeInstance(self.instance) }
+    }
+}

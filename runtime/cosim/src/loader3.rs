@@ -1,0 +1,164 @@
+//! What [`crate::loader`] reads from an FMI 3.0 model description besides the `fmi` crate's
+//! schema: the variables in the runtime's form and the output dependencies, both from the XML
+//! (FMI 3.0 names the type by the element, refers to variables by value reference in
+//! `<ModelStructure>` and keeps units in `<Float64Type>` declarations), and the functions a
+//! co-simulation binary must export.
+
+use std::collections::HashMap;
+
+use fmi::fmi2::schema::{Causality, Variability};
+use fmi::fmi3::binding::Fmi3Binding;
+
+use crate::error::FmuProblem;
+use crate::loader::{VarType, Variable, child};
+
+/// The runtime's type for the FMI 3.0 element `tag`, or `None` when `tag` is no variable.
+fn var_type(tag: &str) -> Option<VarType> {
+    Some(match tag {
+        "Float64" => VarType::Real,
+        "Int32" => VarType::Integer,
+        "Boolean" => VarType::Boolean,
+        "String" => VarType::String,
+        "Float32" => VarType::Other("Float32"),
+        "Int8" => VarType::Other("Int8"),
+        "UInt8" => VarType::Other("UInt8"),
+        "Int16" => VarType::Other("Int16"),
+        "UInt16" => VarType::Other("UInt16"),
+        "UInt32" => VarType::Other("UInt32"),
+        "Int64" => VarType::Other("Int64"),
+        "UInt64" => VarType::Other("UInt64"),
+        "Enumeration" => VarType::Other("Enumeration"),
+        "Binary" => VarType::Other("Binary"),
+        "Clock" => VarType::Other("Clock"),
+        _ => return None,
+    })
+}
+
+/// FMI 3.0 causalities as the runtime's (FMI 2.0's) words: a structural parameter, settable
+/// only in Configuration Mode, which the master never enters, counts as local.
+fn causality(text: Option<&str>) -> Result<Causality, String> {
+    match text.unwrap_or("local") {
+        "structuralParameter" => Ok(Causality::Local),
+        other => other.parse(),
+    }
+}
+
+/// Every variable of `<ModelVariables>`, in model-description order.
+pub(crate) fn variables(doc: &roxmltree::Document) -> Result<Vec<Variable>, FmuProblem> {
+    let bad = |what: String| FmuProblem::BadModelDescription(what);
+    let root = doc.root_element();
+    let mut type_units = HashMap::new();
+    if let Some(types) = child(root, "TypeDefinitions") {
+        for t in types.children().filter(|n| n.is_element()) {
+            if let (Some(name), Some(unit)) = (t.attribute("name"), t.attribute("unit")) {
+                type_units.insert(name.to_owned(), unit.to_owned());
+            }
+        }
+    }
+    let Some(vars) = child(root, "ModelVariables") else {
+        return Ok(Vec::new());
+    };
+    let mut out = Vec::new();
+    for v in vars.children().filter(|n| n.is_element()) {
+        let tag = v.tag_name().name();
+        let kind = var_type(tag).ok_or_else(|| bad(format!("unknown variable element <{tag}>")))?;
+        let name = v
+            .attribute("name")
+            .ok_or_else(|| bad(format!("a <{tag}> without a name")))?;
+        let vr = v
+            .attribute("valueReference")
+            .and_then(|r| r.parse::<u32>().ok())
+            .ok_or_else(|| bad(format!("variable '{name}' has no valid valueReference")))?;
+        let causality =
+            causality(v.attribute("causality")).map_err(|e| bad(format!("'{name}': {e}")))?;
+        // FMI 3.0: the default variability is continuous for floats, discrete for the rest.
+        let variability = match v.attribute("variability") {
+            Some(text) => text
+                .parse::<Variability>()
+                .map_err(|e| bad(format!("'{name}': {e}")))?,
+            None if matches!(tag, "Float64" | "Float32") => Variability::Continuous,
+            None => Variability::Discrete,
+        };
+        let unit = v.attribute("unit").map(str::to_owned).or_else(|| {
+            v.attribute("declaredType")
+                .and_then(|t| type_units.get(t).cloned())
+        });
+        out.push(Variable {
+            name: name.to_owned(),
+            vr,
+            kind,
+            causality,
+            variability,
+            start: v.attribute("start").map(str::to_owned),
+            unit,
+            description: v.attribute("description").map(str::to_owned),
+        });
+    }
+    Ok(out)
+}
+
+/// Whether some output depends directly on some input (`<ModelStructure>`'s `<Output>`
+/// elements; one without `dependencies` depends on every input).
+pub(crate) fn feedthrough(doc: &roxmltree::Document, variables: &[Variable]) -> bool {
+    let is_input = |vr: u32| {
+        variables
+            .iter()
+            .any(|v| v.vr == vr && v.causality == Causality::Input)
+    };
+    let has_inputs = variables.iter().any(|v| v.causality == Causality::Input);
+    let Some(structure) = child(doc.root_element(), "ModelStructure") else {
+        return false;
+    };
+    has_inputs
+        && structure
+            .children()
+            .filter(|n| n.has_tag_name("Output"))
+            .any(|out| match out.attribute("dependencies") {
+                None => true,
+                Some(deps) => deps
+                    .split_whitespace()
+                    .filter_map(|d| d.parse::<u32>().ok())
+                    .any(is_input),
+            })
+}
+
+/// The first fmi3 function the runtime may call that the binary does not export.
+pub(crate) fn missing_function(b: &Fmi3Binding) -> Option<&'static str> {
+    [
+        ("fmi3GetVersion", b.fmi3GetVersion.is_err()),
+        ("fmi3SetDebugLogging", b.fmi3SetDebugLogging.is_err()),
+        (
+            "fmi3InstantiateCoSimulation",
+            b.fmi3InstantiateCoSimulation.is_err(),
+        ),
+        ("fmi3FreeInstance", b.fmi3FreeInstance.is_err()),
+        (
+            "fmi3EnterInitializationMode",
+            b.fmi3EnterInitializationMode.is_err(),
+        ),
+        (
+            "fmi3ExitInitializationMode",
+            b.fmi3ExitInitializationMode.is_err(),
+        ),
+        ("fmi3EnterEventMode", b.fmi3EnterEventMode.is_err()),
+        (
+            "fmi3UpdateDiscreteStates",
+            b.fmi3UpdateDiscreteStates.is_err(),
+        ),
+        ("fmi3EnterStepMode", b.fmi3EnterStepMode.is_err()),
+        ("fmi3Terminate", b.fmi3Terminate.is_err()),
+        ("fmi3Reset", b.fmi3Reset.is_err()),
+        ("fmi3GetFloat64", b.fmi3GetFloat64.is_err()),
+        ("fmi3GetInt32", b.fmi3GetInt32.is_err()),
+        ("fmi3GetBoolean", b.fmi3GetBoolean.is_err()),
+        ("fmi3GetString", b.fmi3GetString.is_err()),
+        ("fmi3SetFloat64", b.fmi3SetFloat64.is_err()),
+        ("fmi3SetInt32", b.fmi3SetInt32.is_err()),
+        ("fmi3SetBoolean", b.fmi3SetBoolean.is_err()),
+        ("fmi3SetString", b.fmi3SetString.is_err()),
+        ("fmi3FreeFMUState", b.fmi3FreeFMUState.is_err()),
+        ("fmi3DoStep", b.fmi3DoStep.is_err()),
+    ]
+    .into_iter()
+    .find_map(|(name, missing)| missing.then_some(name))
+}
