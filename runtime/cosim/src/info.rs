@@ -30,10 +30,8 @@ pub fn describe(fmu: &Fmu) -> String {
             (
                 md.description.as_deref(),
                 md.generation_tool.as_deref(),
-                md.model_exchange.is_some(),
-                md.default_experiment
-                    .as_ref()
-                    .map(|de| [de.start_time, de.stop_time, de.step_size, de.tolerance]),
+                md.model_exchange,
+                md.default_experiment,
             )
         }
     };
@@ -52,7 +50,7 @@ pub fn describe(fmu: &Fmu) -> String {
     );
     match fmu.model_description() {
         ModelDescription::Fmi2(md) => md.co_simulation.iter().for_each(|cs| flags2(&mut s, cs)),
-        ModelDescription::Fmi3(md) => md.co_simulation.iter().for_each(|cs| flags3(&mut s, cs)),
+        ModelDescription::Fmi3(md) => flags3(&mut s, md),
     }
     let yes_no = |b: bool| if b { "yes" } else { "no" };
     let _ = writeln!(s, "  {:<40}{}", "model exchange", yes_no(model_exchange));
@@ -124,46 +122,31 @@ fn flags2(s: &mut String, cs: &fmi::fmi2::schema::CoSimulation) {
     );
 }
 
-/// The FMI 3.0 co-simulation capabilities of `cs`.
-fn flags3(s: &mut String, cs: &fmi::fmi3::schema::Fmi3CoSimulation) {
-    flag_lines(
-        s,
-        &[
-            (
-                "canHandleVariableCommunicationStepSize",
-                cs.can_handle_variable_communication_step_size,
-            ),
-            (
-                "canBeInstantiatedOnlyOncePerProcess",
-                cs.can_be_instantiated_only_once_per_process,
-            ),
-            ("canGetAndSetFMUState", cs.can_get_and_set_fmu_state),
-            ("canSerializeFMUState", cs.can_serialize_fmu_state),
-            (
-                "providesDirectionalDerivatives",
-                cs.provides_directional_derivatives,
-            ),
-            (
-                "providesAdjointDerivatives",
-                cs.provides_adjoint_derivatives,
-            ),
-            (
-                "providesIntermediateUpdate",
-                cs.provides_intermediate_update,
-            ),
-            (
-                "mightReturnEarlyFromDoStep",
-                cs.might_return_early_from_do_step,
-            ),
-            ("hasEventMode", cs.has_event_mode),
-            ("needsExecutionTool", cs.needs_execution_tool),
-        ],
-    );
+/// The FMI 3.0 co-simulation capabilities of `md`.
+fn flags3(s: &mut String, md: &crate::loader3::Fmi3Description) {
+    let names = [
+        "canHandleVariableCommunicationStepSize",
+        "canBeInstantiatedOnlyOncePerProcess",
+        "canGetAndSetFMUState",
+        "canSerializeFMUState",
+        "providesDirectionalDerivatives",
+        "providesAdjointDerivatives",
+        "providesIntermediateUpdate",
+        "mightReturnEarlyFromDoStep",
+        "hasEventMode",
+        "needsExecutionTool",
+    ];
+    let flags: Vec<(&str, Option<bool>)> = names
+        .iter()
+        .map(|&name| (name, md.co_simulation_flag(name)))
+        .collect();
+    flag_lines(s, &flags);
     let _ = writeln!(
         s,
         "  {:<40}{}",
         "maxOutputDerivativeOrder",
-        cs.max_output_derivative_order.unwrap_or(0)
+        md.co_simulation_attribute("maxOutputDerivativeOrder")
+            .unwrap_or("0")
     );
 }
 

@@ -19,6 +19,7 @@
 //! value other than 0 or 1 written by an FMU is read as true rather than as an invalid `bool`.
 
 use std::ffi::{CStr, CString, c_char};
+use std::path::Path;
 
 use fmi::fmi3::binding::{self, Fmi3Binding};
 
@@ -29,6 +30,16 @@ use crate::instance::{InstantiateFailure, deliver, same_length};
 /// that keeps asking for another update iterates forever (FMI 3.0 leaves the bound to the
 /// importer).
 const MAX_DISCRETE_UPDATES: usize = 100;
+
+/// Opens the library at `path` through the `fmi` crate's FMI 3.0 binding (`dlopen` with
+/// `RTLD_LAZY | RTLD_LOCAL`), with the dynamic loader's message on failure. The loader calls it
+/// only after checking the archive and the library's ELF headers.
+pub(crate) fn open(path: &Path) -> Result<Fmi3Binding, String> {
+    // SAFETY: opening a library runs its constructors; the loader opens only libraries of an
+    // FMU whose archive and ELF headers it checked, as it does for FMI 2.0 through the `fmi`
+    // crate's importer, and FMI 3.0 binaries are meant to be loaded this way.
+    unsafe { Fmi3Binding::new(path) }.map_err(|e| e.to_string())
+}
 
 /// The log callback given to every FMI 3.0 instance. `environment` is the instance's name (a
 /// `String` kept alive by the instance). Never unwinds ([`deliver`]).

@@ -33,7 +33,7 @@ pub mod info;
 pub mod instance;
 pub mod instance3;
 pub mod loader;
-mod loader3;
+pub mod loader3;
 pub mod logging;
 pub mod master;
 pub mod record;

@@ -21,8 +21,6 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::schema::{
     Causality, Fmi2ModelDescription, ScalarVariable, ScalarVariableElement, Variability,
 };
-use fmi::fmi3::import::Fmi3Import;
-use fmi::fmi3::schema::Fmi3ModelDescription;
 use fmi::traits::FmiImport;
 
 use crate::component::Component;
@@ -107,7 +105,7 @@ pub enum ModelDescription<'a> {
     /// An FMI 2.0 model description.
     Fmi2(&'a Fmi2ModelDescription),
     /// An FMI 3.0 model description.
-    Fmi3(&'a Fmi3ModelDescription),
+    Fmi3(&'a crate::loader3::Fmi3Description),
 }
 
 /// The importer of an FMU and its library, held open for the lifetime of the FMU: one handle
@@ -117,8 +115,13 @@ enum Import {
         import: Fmi2Import,
         _library: fmi::fmi2::binding::Fmi2Binding,
     },
+    /// FMI 3.0 without the `fmi` crate's importer, whose schema refuses valid model
+    /// descriptions (a `unit` on a `<Float64>`): the folder, the model description as
+    /// [`crate::loader3`] reads it and the library's path.
     Fmi3 {
-        import: Fmi3Import,
+        dir: tempfile::TempDir,
+        md: crate::loader3::Fmi3Description,
+        library: PathBuf,
         _library: fmi::fmi3::binding::Fmi3Binding,
     },
 }
@@ -215,8 +218,14 @@ impl Fmu {
                 .map_err(fail)?;
                 let platforms = list_platforms(import.archive_path());
                 let platform = platform_folder().unwrap_or("unknown");
-                let binding =
-                    open_library(&import, &identifier, platform, &platforms).map_err(fail)?;
+                let (binding, _) = open_library(
+                    import.archive_path(),
+                    &identifier,
+                    platform,
+                    &platforms,
+                    |_| import.binding(&identifier).map_err(|e| e.to_string()),
+                )
+                .map_err(fail)?;
                 if let Some(missing) = missing_function(&binding) {
                     return Err(fail(FmuProblem::MissingFunction(missing)));
                 }
@@ -241,26 +250,32 @@ impl Fmu {
                 )
             }
             FmiVersion::Fmi3 => {
-                let import = <Fmi3Import as FmiImport>::new(dir, &xml).map_err(bad_xml)?;
-                let md = import.model_description();
+                let md = crate::loader3::Fmi3Description::read(&doc).map_err(fail)?;
                 let identifier = c_identifier(
-                    md.co_simulation
-                        .as_ref()
-                        .map(|cs| cs.model_identifier.clone()),
+                    md.co_simulation_attribute("modelIdentifier")
+                        .map(str::to_owned),
                 )
                 .map_err(fail)?;
                 let variables = crate::loader3::variables(&doc).map_err(fail)?;
                 let feedthrough = crate::loader3::feedthrough(&doc, &variables);
-                let platforms = list_platforms(import.archive_path());
+                let platforms = list_platforms(dir.path());
                 let platform = platform_folder3().unwrap_or("unknown");
-                let binding =
-                    open_library(&import, &identifier, platform, &platforms).map_err(fail)?;
+                let (binding, library) = open_library(
+                    dir.path(),
+                    &identifier,
+                    platform,
+                    &platforms,
+                    crate::instance3::open,
+                )
+                .map_err(fail)?;
                 if let Some(missing) = crate::loader3::missing_function(&binding) {
                     return Err(fail(FmuProblem::MissingFunction(missing)));
                 }
                 (
                     Import::Fmi3 {
-                        import,
+                        dir,
+                        md,
+                        library,
                         _library: binding,
                     },
                     identifier,
@@ -295,7 +310,7 @@ impl Fmu {
     pub fn model_description(&self) -> ModelDescription<'_> {
         match &self.import {
             Import::Fmi2 { import: i, .. } => ModelDescription::Fmi2(i.model_description()),
-            Import::Fmi3 { import: i, .. } => ModelDescription::Fmi3(i.model_description()),
+            Import::Fmi3 { md, .. } => ModelDescription::Fmi3(md),
         }
     }
 
@@ -327,10 +342,9 @@ impl Fmu {
                 .co_simulation
                 .as_ref()
                 .and_then(|cs| cs.can_be_instantiated_only_once_per_process),
-            ModelDescription::Fmi3(md) => md
-                .co_simulation
-                .as_ref()
-                .and_then(|cs| cs.can_be_instantiated_only_once_per_process),
+            ModelDescription::Fmi3(md) => {
+                md.co_simulation_flag("canBeInstantiatedOnlyOncePerProcess")
+            }
         }
         .unwrap_or(false)
     }
@@ -339,11 +353,7 @@ impl Fmu {
     pub fn has_event_mode(&self) -> bool {
         match self.model_description() {
             ModelDescription::Fmi2(_) => false,
-            ModelDescription::Fmi3(md) => md
-                .co_simulation
-                .as_ref()
-                .and_then(|cs| cs.has_event_mode)
-                .unwrap_or(false),
+            ModelDescription::Fmi3(md) => md.co_simulation_flag("hasEventMode").unwrap_or(false),
         }
     }
 
@@ -410,7 +420,7 @@ impl Fmu {
                         InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
                     })
             }
-            Import::Fmi3 { import, .. } => {
+            Import::Fmi3 { dir, library, .. } => {
                 let event_mode = self.feedthrough;
                 if event_mode && !self.has_event_mode() {
                     return Err(Error::fmu(
@@ -418,8 +428,8 @@ impl Fmu {
                         FmuProblem::FeedthroughWithoutEventMode,
                     ));
                 }
-                let binding = import.binding(&self.identifier).map_err(|_| fail())?;
-                let mut resources = std::path::absolute(import.resource_path())
+                let binding = crate::instance3::open(library).map_err(|_| fail())?;
+                let mut resources = std::path::absolute(dir.path().join("resources"))
                     .map_err(|_| fail())?
                     .to_string_lossy()
                     .into_owned();
@@ -526,18 +536,16 @@ fn c_identifier(identifier: Option<String>) -> Result<String, FmuProblem> {
 
 /// Opens the library of `identifier` in `binaries/<platform>/` once its ELF headers are
 /// checked.
-fn open_library<I: FmiImport>(
-    import: &I,
+/// `open` opens it (the `fmi` crate's binding) and gives the dynamic loader's message on failure.
+fn open_library<B>(
+    root: &Path,
     identifier: &str,
     platform: &str,
     platforms: &[String],
-) -> Result<I::Binding, FmuProblem> {
+    open: impl FnOnce(&Path) -> Result<B, String>,
+) -> Result<(B, PathBuf), FmuProblem> {
     let file = format!("{identifier}{}", std::env::consts::DLL_SUFFIX);
-    let lib = import
-        .archive_path()
-        .join("binaries")
-        .join(platform)
-        .join(&file);
+    let lib = root.join("binaries").join(platform).join(&file);
     if !lib.is_file() {
         let available = if platforms.is_empty() {
             "no binaries".to_owned()
@@ -562,8 +570,8 @@ fn open_library<I: FmiImport>(
             reason,
         });
     }
-    import.binding(identifier).map_err(|e| {
-        let reason = one_line(&e.to_string());
+    let binding = open(&lib).map_err(|e| {
+        let reason = one_line(&e);
         // The loader's message repeats the temporary path; the error names the FMU already.
         let reason = reason.replace(&format!("{}: ", lib.display()), "");
         FmuProblem::Load {
@@ -571,7 +579,8 @@ fn open_library<I: FmiImport>(
             file: file.clone(),
             reason,
         }
-    })
+    })?;
+    Ok((binding, lib))
 }
 
 /// Reads what the `fmi` crate's schema does not keep: units and output dependencies.

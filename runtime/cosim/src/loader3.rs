@@ -1,8 +1,9 @@
-//! What [`crate::loader`] reads from an FMI 3.0 model description besides the `fmi` crate's
-//! schema: the variables in the runtime's form and the output dependencies, both from the XML
-//! (FMI 3.0 names the type by the element, refers to variables by value reference in
-//! `<ModelStructure>` and keeps units in `<Float64Type>` declarations), and the functions a
-//! co-simulation binary must export.
+//! What [`crate::loader`] reads from an FMI 3.0 model description: the attributes it needs
+//! ([`Fmi3Description`]), the variables in the runtime's form and the output dependencies, all
+//! from the XML (FMI 3.0 names the type by the element, refers to variables by value reference
+//! in `<ModelStructure>` and keeps units in `<Float64Type>` declarations), and the functions a
+//! co-simulation binary must export. The `fmi` crate's FMI 3.0 schema (0.8) is not used: it
+//! refuses attributes the standard defines (`unit`, `displayUnit` on `<Float64>`).
 
 use std::collections::HashMap;
 
@@ -11,6 +12,78 @@ use fmi::fmi3::binding::Fmi3Binding;
 
 use crate::error::FmuProblem;
 use crate::loader::{VarType, Variable, child};
+
+/// The attributes of an FMI 3.0 model description that the runtime shows or needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fmi3Description {
+    /// `fmiVersion`.
+    pub fmi_version: String,
+    /// `modelName`.
+    pub model_name: String,
+    /// `instantiationToken`.
+    pub instantiation_token: String,
+    /// `description`.
+    pub description: Option<String>,
+    /// `generationTool`.
+    pub generation_tool: Option<String>,
+    /// Whether there is a `<ModelExchange>` element.
+    pub model_exchange: bool,
+    /// `<DefaultExperiment>`: start, stop, step size, tolerance.
+    pub default_experiment: Option<[Option<f64>; 4]>,
+    /// Every attribute of `<CoSimulation>`, by name.
+    pub co_simulation: Vec<(String, String)>,
+}
+
+impl Fmi3Description {
+    /// Reads the root's attributes, `<CoSimulation>` and `<DefaultExperiment>` of `doc`.
+    pub(crate) fn read(doc: &roxmltree::Document) -> Result<Self, FmuProblem> {
+        let root = doc.root_element();
+        let required = |name: &str| {
+            root.attribute(name).map(str::to_owned).ok_or_else(|| {
+                FmuProblem::BadModelDescription(format!(
+                    "<fmiModelDescription> has no attribute {name}"
+                ))
+            })
+        };
+        let co_simulation = child(root, "CoSimulation")
+            .ok_or(FmuProblem::NoCoSimulation)?
+            .attributes()
+            .map(|a| (a.name().to_owned(), a.value().to_owned()))
+            .collect();
+        let default_experiment = child(root, "DefaultExperiment").map(|de| {
+            ["startTime", "stopTime", "stepSize", "tolerance"]
+                .map(|name| de.attribute(name).and_then(|v| v.parse().ok()))
+        });
+        Ok(Fmi3Description {
+            fmi_version: required("fmiVersion")?,
+            model_name: required("modelName")?,
+            instantiation_token: required("instantiationToken")?,
+            description: root.attribute("description").map(str::to_owned),
+            generation_tool: root.attribute("generationTool").map(str::to_owned),
+            model_exchange: child(root, "ModelExchange").is_some(),
+            default_experiment,
+            co_simulation,
+        })
+    }
+
+    /// The attribute `name` of `<CoSimulation>`.
+    pub fn co_simulation_attribute(&self, name: &str) -> Option<&str> {
+        self.co_simulation
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_str())
+    }
+
+    /// The boolean attribute `name` of `<CoSimulation>` (`true`/`1` or `false`/`0`, as XML
+    /// Schema writes booleans); absent or unreadable is `None`.
+    pub fn co_simulation_flag(&self, name: &str) -> Option<bool> {
+        match self.co_simulation_attribute(name)? {
+            "true" | "1" => Some(true),
+            "false" | "0" => Some(false),
+            _ => None,
+        }
+    }
+}
 
 /// The runtime's type for the FMI 3.0 element `tag`, or `None` when `tag` is no variable.
 fn var_type(tag: &str) -> Option<VarType> {

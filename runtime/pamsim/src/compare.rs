@@ -44,6 +44,19 @@ pub const STEP: f64 = 1e-4;
 pub const METRIC_FROM: f64 = 0.5;
 /// Rows are kept for the figures every this many steps (1 ms).
 pub const RECORD_EVERY: u64 = 10;
+/// The folder under `target/` where `fmu-pack` writes the FMUs of each FMI version `pamsim`
+/// picks with `--fmi`: `target/fmu` for FMI 2.0 (the default), `target/fmu3` for FMI 3.0.
+pub const PACKED_FOLDERS: [(u8, &str); 2] = [(2, "fmu"), (3, "fmu3")];
+
+/// The folder of [`PACKED_FOLDERS`] for FMI version `fmi` (2 or 3; anything else is 2).
+pub fn packed_folder(fmi: u8) -> &'static str {
+    PACKED_FOLDERS
+        .iter()
+        .find(|(v, _)| *v == fmi)
+        .unwrap_or(&PACKED_FOLDERS[0])
+        .1
+}
+
 /// FMU files the comparison needs.
 pub const FMU_FILES: [&str; 5] = [
     "PamReference.fmu",

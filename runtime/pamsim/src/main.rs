@@ -1,4 +1,4 @@
-//! The `pamsim` command: compare the paper's controllers, run any FMI 2.0 co-simulation
+//! The `pamsim` command: compare the paper's controllers, run any FMI 2.0 or 3.0 co-simulation
 //! scenario, or describe an FMU.
 
 #![forbid(unsafe_code)]
@@ -53,6 +53,7 @@ results/error_{a,b,c} (.png and .svg) plus results/compare.md.
 
 Examples:
   pamsim compare
+  pamsim compare --fmi 3               # the FMI 3.0 FMUs of target/fmu3
   pamsim compare --fmu-dir target/fmu --out-dir results --jobs 2";
 
 const RUN_EXAMPLES: &str = "\
@@ -158,7 +159,7 @@ Examples:
   pamsim info target/fmu/PamPlant.fmu
   pamsim info path/to/unpacked_fmu/";
 
-/// FMI 2.0 co-simulation runtime: compare the PAM controllers, run scenarios, inspect FMUs.
+/// FMI 2.0 and 3.0 co-simulation runtime: compare the PAM controllers, run scenarios, inspect FMUs.
 #[derive(Debug, Parser)]
 #[command(name = "pamsim", version, after_help = MAIN_EXAMPLES)]
 struct Cli {
@@ -177,9 +178,14 @@ enum Command {
     /// Compare PID, TS and NDOTS (conditions a, b, c; loads 0 and 2.5 kg): table and figures.
     #[command(after_help = COMPARE_EXAMPLES)]
     Compare {
-        /// Folder with the five FMUs (default: target/fmu, built on demand inside the workspace).
+        /// Folder with the five FMUs (default: target/fmu, or target/fmu3 with --fmi 3, built on
+        /// demand inside the workspace).
         #[arg(long, value_name = "DIR")]
         fmu_dir: Option<PathBuf>,
+        /// FMI version of the packed FMUs to compare when --fmu-dir is not given: 2 or 3.
+        #[arg(long, default_value_t = 2, value_name = "VERSION",
+              value_parser = clap::value_parser!(u8).range(2..=3))]
+        fmi: u8,
         /// Folder for the figures and the Markdown table.
         #[arg(long, default_value = "results", value_name = "DIR")]
         out_dir: PathBuf,
@@ -321,10 +327,11 @@ fn execute(command: Command) -> Result<(), Error> {
         } => write_ssp(&scenario, &out, conditions),
         Command::Compare {
             fmu_dir,
+            fmi,
             out_dir,
             jobs,
             no_figures,
-        } => run_compare(fmu_dir, &out_dir, jobs, no_figures),
+        } => run_compare(fmu_dir, fmi, &out_dir, jobs, no_figures),
         Command::Sweep {
             sweep,
             samples,
@@ -349,7 +356,7 @@ fn bench_command(
     fmu_dir: Option<PathBuf>,
 ) -> ExitCode {
     let outcome = std::panic::catch_unwind(|| {
-        let fmu_dir = fmu_folder(fmu_dir, &compare::FMU_FILES)?;
+        let fmu_dir = fmu_folder(fmu_dir, &compare::FMU_FILES, compare::packed_folder(2))?;
         let root = bench::workspace_root();
         let fmpy = (!no_fmpy).then(|| bench::FmpyRunner {
             python: python
@@ -397,6 +404,7 @@ fn run(
             let dir = fmu_folder(
                 fmu_dir,
                 &["PamReference.fmu", "PamPlant.fmu", "NdotsController.fmu"],
+                compare::packed_folder(2),
             )?;
             let origin = PathBuf::from("<built-in scenario>");
             (Scenario::parse(BUILT_IN, &origin, &dir)?, origin)
@@ -472,11 +480,12 @@ fn write_ssp(path: &Path, out: &Path, conditions: bool) -> Result<(), Error> {
 
 fn run_compare(
     fmu_dir: Option<PathBuf>,
+    fmi: u8,
     out_dir: &Path,
     jobs: Option<usize>,
     no_figures: bool,
 ) -> Result<(), Error> {
-    let dir = fmu_folder(fmu_dir, &compare::FMU_FILES)?;
+    let dir = fmu_folder(fmu_dir, &compare::FMU_FILES, compare::packed_folder(fmi))?;
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let tty = std::io::stderr().is_terminal();
     let mut last = usize::MAX;
@@ -530,7 +539,7 @@ fn run_sweep(
     }
     // Inside the workspace the project's own FMUs are packed first when missing, as for
     // `compare`; a sweep over other FMUs finds its files through the sweep file alone.
-    let _ = fmu_folder(None, &compare::FMU_FILES);
+    let _ = fmu_folder(None, &compare::FMU_FILES, compare::packed_folder(2));
     let fmus = sweep.load_fmus()?;
     let plans = sweep.plans(&fmus)?;
     if draws_only {
@@ -607,10 +616,11 @@ fn progress_bar(len: usize) -> indicatif::ProgressBar {
     bar
 }
 
-/// The folder holding `needed`: `explicit`, else `$PAMSIM_FMU_DIR`, else `target/fmu` of the
-/// current folder or of the workspace the executable was built in. Inside a workspace whose
+/// The folder holding `needed`: `explicit`, else `$PAMSIM_FMU_DIR`, else `target/<packed>`
+/// (`packed` one of [`compare::PACKED_FOLDERS`]) of the current folder or of the workspace the
+/// executable was built in. Inside a workspace whose
 /// FMUs are not packed yet, runs the packager first.
-fn fmu_folder(explicit: Option<PathBuf>, needed: &[&str]) -> Result<PathBuf, Error> {
+fn fmu_folder(explicit: Option<PathBuf>, needed: &[&str], packed: &str) -> Result<PathBuf, Error> {
     let complete = |dir: &Path| needed.iter().all(|f| dir.join(f).exists());
     if let Some(dir) = explicit.or_else(|| std::env::var_os("PAMSIM_FMU_DIR").map(PathBuf::from)) {
         return Ok(dir);
@@ -621,11 +631,11 @@ fn fmu_folder(explicit: Option<PathBuf>, needed: &[&str]) -> Result<PathBuf, Err
             .map(Path::to_path_buf)
     });
     let candidates: Vec<PathBuf> = [
-        Some(PathBuf::from("target/fmu")),
-        workspace.as_ref().map(|w| w.join("target/fmu")),
+        Some(Path::new("target").join(packed)),
+        workspace.as_ref().map(|w| w.join("target").join(packed)),
         std::env::current_exe()
             .ok()
-            .and_then(|exe| exe.parent().and_then(Path::parent).map(|t| t.join("fmu"))),
+            .and_then(|exe| exe.parent().and_then(Path::parent).map(|t| t.join(packed))),
     ]
     .into_iter()
     .flatten()
@@ -645,7 +655,7 @@ fn fmu_folder(explicit: Option<PathBuf>, needed: &[&str]) -> Result<PathBuf, Err
             // Its report goes to stderr: stdout carries the table only.
             .stdout(std::io::stderr())
             .status();
-        let dir = root.join("target/fmu");
+        let dir = root.join("target").join(packed);
         if status.is_ok_and(|s| s.success()) && complete(&dir) {
             return Ok(dir);
         }
@@ -653,7 +663,7 @@ fn fmu_folder(explicit: Option<PathBuf>, needed: &[&str]) -> Result<PathBuf, Err
     let dir = candidates
         .into_iter()
         .next()
-        .unwrap_or_else(|| PathBuf::from("target/fmu"));
+        .unwrap_or_else(|| Path::new("target").join(packed));
     let missing = needed
         .iter()
         .find(|f| !dir.join(f).exists())

@@ -159,6 +159,11 @@ pub fn fmu_dir() -> &'static Path {
     })
 }
 
+/// `target/fmu3`, the FMI 3.0 FMUs, packed by the same run as [`fmu_dir`].
+pub fn fmu3_dir() -> PathBuf {
+    fmu_dir().with_file_name("fmu3")
+}
+
 /// Runs `script` with the test suite's venv Python (made by `bash tests/setup.sh`), which must
 /// succeed.
 pub fn run_python(script: &str) {
