@@ -18,7 +18,9 @@ use fmi_cosim::master::{System, load_fmus};
 use fmi_cosim::record::NoRecorder;
 use fmi_cosim::scenario::Scenario;
 
-use common::{DECAY_XML, decay_library, decay_library_with, write_zip};
+use common::{
+    DECAY_XML, DECAY3_XML, decay_library, decay_library_with, decay3_library_with, write_zip,
+};
 
 /// Bytes and entries under `dir`.
 fn contents(dir: &Path) -> (u64, usize) {
@@ -333,6 +335,42 @@ fn no_library_runs_before_the_archive_and_its_elf_headers_are_checked() {
     assert!(refusal(&elf32).contains("not a 64-bit little-endian ELF file"));
     assert!(!marker.exists(), "a library with bad headers was opened");
     // The same library in a sound archive is opened, and its constructor runs: the marker works.
+    let good = fmu("good.fmu", &so, ("resources/x", Vec::new()));
+    Fmu::load(&good).expect("a sound archive loads");
+    assert!(marker.exists(), "the constructor of a loaded library runs");
+}
+
+#[test]
+fn no_fmi3_library_runs_before_the_archive_and_its_elf_headers_are_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let marker = dir.path().join("constructor-ran");
+    let lib = decay3_library_with(
+        "Decay3Marked",
+        &[format!("-DMARKER=\"{}\"", marker.display())],
+    );
+    let so = std::fs::read(lib).unwrap();
+    let fmu = |name: &str, library: &[u8], last: (&str, Vec<u8>)| {
+        let path = dir.path().join(name);
+        zip_with(
+            &path,
+            &[
+                ("modelDescription.xml", DECAY3_XML.into()),
+                ("binaries/x86_64-linux/Decay3.so", library.to_vec()),
+                last,
+            ],
+        );
+        path
+    };
+    let late = fmu("late.fmu", &so, ("../late", b"x".to_vec()));
+    assert!(refusal(&late).contains("leaves the extraction folder"));
+    let mut exec = so.clone();
+    exec[0x10..0x12].copy_from_slice(&2u16.to_le_bytes());
+    let exec = fmu("exec.fmu", &exec, ("resources/x", Vec::new()));
+    assert!(refusal(&exec).contains("ELF type 2, not a shared object"));
+    assert!(
+        !marker.exists(),
+        "an FMI 3.0 library was opened before its checks"
+    );
     let good = fmu("good.fmu", &so, ("resources/x", Vec::new()));
     Fmu::load(&good).expect("a sound archive loads");
     assert!(marker.exists(), "the constructor of a loaded library runs");

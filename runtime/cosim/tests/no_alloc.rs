@@ -1,6 +1,7 @@
 //! A master step allocates nothing: the number of heap allocations of a whole run does not
 //! grow with the number of steps (counted by a global allocator in this test binary, with the
-//! C test FMU `Decay`, which itself does not allocate after fmi2Instantiate).
+//! C test FMUs `Decay` (FMI 2.0) and `Decay3` (FMI 3.0, a component with feedthrough exchanging
+//! in Event Mode), which themselves do not allocate after instantiation).
 
 #![deny(clippy::undocumented_unsafe_blocks)]
 
@@ -39,7 +40,7 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static COUNTING: Counting = Counting;
 
-fn scenario(stop: f64) -> String {
+fn scenario(stop: f64, fmu: &str) -> String {
     format!(
         r#"
 stop = {stop}
@@ -48,14 +49,14 @@ record_every = 1
 record = ["a.x", "b.x", "g.y", "b.n", "b.low", "b.u"]
 [[component]]
 name = "a"
-fmu = "Decay.fmu"
+fmu = "{fmu}"
 [[component]]
 name = "b"
-fmu = "Decay.fmu"
+fmu = "{fmu}"
 parameters = {{ k = 5.0 }}
 [[component]]
 name = "g"
-fmu = "Decay.fmu"
+fmu = "{fmu}"
 [[connection]]
 from = "a.x"
 to = "b.u"
@@ -70,10 +71,10 @@ signal = "b.x"
     )
 }
 
-/// Allocations of one run of `stop` seconds (1 ms steps) into `recorder`.
-fn allocations(dir: &Path, stop: f64, recorder: &mut dyn Recorder) -> usize {
+/// Allocations of one run of `stop` seconds (1 ms steps) of `fmu` into `recorder`.
+fn allocations(dir: &Path, fmu: &str, stop: f64, recorder: &mut dyn Recorder) -> usize {
     let origin = dir.join("s.toml");
-    let s = Scenario::parse(&scenario(stop), &origin, dir).unwrap();
+    let s = Scenario::parse(&scenario(stop, fmu), &origin, dir).unwrap();
     let fmus = load_fmus(&s).unwrap();
     let system = System::build(&s, &origin, fmus.as_slice()).unwrap();
     let before = ALLOCATIONS.load(Ordering::Relaxed);
@@ -87,15 +88,18 @@ fn allocations(dir: &Path, stop: f64, recorder: &mut dyn Recorder) -> usize {
 fn allocations_do_not_grow_with_the_number_of_steps() {
     let dir = tempfile::tempdir().unwrap();
     common::decay_fmu(dir.path());
-    let short = allocations(dir.path(), 0.01, &mut NoRecorder);
-    let long = allocations(dir.path(), 10.0, &mut NoRecorder);
-    assert_eq!(short, long, "10 vs 10 000 steps without recording");
+    common::decay3_fmu_with(dir.path(), &[]);
+    for fmu in ["Decay.fmu", "Decay3.fmu"] {
+        let short = allocations(dir.path(), fmu, 0.01, &mut NoRecorder);
+        let long = allocations(dir.path(), fmu, 10.0, &mut NoRecorder);
+        assert_eq!(short, long, "{fmu}: 10 vs 10 000 steps without recording");
 
-    let mut csv = CsvRecorder::create(&dir.path().join("short.csv")).unwrap();
-    let short = allocations(dir.path(), 0.01, &mut csv);
-    csv.finish().unwrap();
-    let mut csv = CsvRecorder::create(&dir.path().join("long.csv")).unwrap();
-    let long = allocations(dir.path(), 10.0, &mut csv);
-    csv.finish().unwrap();
-    assert_eq!(short, long, "10 vs 10 000 steps recorded to CSV");
+        let mut csv = CsvRecorder::create(&dir.path().join("short.csv")).unwrap();
+        let short = allocations(dir.path(), fmu, 0.01, &mut csv);
+        csv.finish().unwrap();
+        let mut csv = CsvRecorder::create(&dir.path().join("long.csv")).unwrap();
+        let long = allocations(dir.path(), fmu, 10.0, &mut csv);
+        csv.finish().unwrap();
+        assert_eq!(short, long, "{fmu}: 10 vs 10 000 steps recorded to CSV");
+    }
 }

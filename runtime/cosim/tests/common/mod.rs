@@ -32,11 +32,44 @@ fn compile_decay(identifier: &str, gain: f64) -> PathBuf {
 /// `decay.c` compiled with the extra compiler arguments `defines` (`-DLOG_STATUS=5`,
 /// `-DMARKER="..."`) into `<identifier>.so`, in a folder of its own.
 pub fn decay_library_with(identifier: &str, defines: &[String]) -> PathBuf {
+    compile_library(DECAY_C, identifier, defines)
+}
+
+/// Source of the FMI 3.0 test FMU `Decay3` (the model of `Decay`, with Event Mode).
+pub const DECAY3_C: &str = include_str!("../data/decay3.c");
+/// Model description of `Decay3`.
+pub const DECAY3_XML: &str = include_str!("../data/decay3.xml");
+
+/// `decay3.c` compiled with `defines` (`-DLOG_STATUS=7`, `-DOMIT_DO_STEP`) into
+/// `<identifier>.so`, in a folder of its own.
+pub fn decay3_library_with(identifier: &str, defines: &[String]) -> PathBuf {
+    compile_library(DECAY3_C, identifier, defines)
+}
+
+/// `Decay3.fmu` in `dir` (FMI 3.0: `binaries/x86_64-linux/Decay3.so`), compiled with `defines`.
+pub fn decay3_fmu_with(dir: &Path, defines: &[String]) -> PathBuf {
+    let tag: String = defines
+        .iter()
+        .flat_map(|d| d.chars())
+        .filter(char::is_ascii_alphanumeric)
+        .collect();
+    let lib = decay3_library_with(&format!("Decay3{tag}"), defines);
+    decay_fmu_with(
+        dir,
+        "Decay3.fmu",
+        DECAY3_XML,
+        "binaries/x86_64-linux/Decay3.so",
+        &std::fs::read(lib).unwrap(),
+    )
+}
+
+/// `source` (a C file) compiled with `defines` into `<identifier>.so`, in a folder of its own.
+fn compile_library(source: &str, identifier: &str, defines: &[String]) -> PathBuf {
     let dir =
         Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{identifier}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let src = dir.join("decay.c");
-    std::fs::write(&src, DECAY_C).unwrap();
+    let src = dir.join("source.c");
+    std::fs::write(&src, source).unwrap();
     let lib = dir.join(format!("{identifier}.so"));
     let target = format!("{}-unknown-linux-gnu", std::env::consts::ARCH);
     let compiler = cc::Build::new()
@@ -62,7 +95,7 @@ pub fn decay_library_with(identifier: &str, defines: &[String]) -> PathBuf {
         .arg(&src)
         .status()
         .expect("the C compiler starts");
-    assert!(status.success(), "decay.c compiles");
+    assert!(status.success(), "{identifier}: the C source compiles");
     lib
 }
 
