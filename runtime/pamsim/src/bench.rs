@@ -4,7 +4,9 @@
 //! - **direct**: `pam-model` and `pam-control` called in-process with no FMI boundary, the
 //!   floor for this math. It computes the same trajectory as the FMUs, so the comparison is
 //!   honest: the final `y` and the tracking error must agree within [`AGREEMENT`];
-//! - **pamsim**: the packed FMUs through [`System::run`];
+//! - **pamsim**: the packed FMUs through [`System::run`], the FMI 2.0 ones and, beside them, the
+//!   FMI 3.0 ones (`target/fmu3`, the same binaries through the FMI 3.0 API, the controllers
+//!   exchanging in Event Mode), which must end on the same bits;
 //! - **fmpy**: the `FMU2Slave` loop of the test suite (`tests/bench_fmpy.py`), NDOTS only.
 //!
 //! Each run is split into its setup (direct: the controller design; pamsim and fmpy: a run of one
@@ -55,6 +57,8 @@ const PID_BIAS: f64 = (1.0 * 9.81 + 202.32) / 0.007;
 const PAMSIM_OVER_DIRECT_MAX: f64 = 1.5;
 const FMPY_OVER_PAMSIM_MIN: f64 = 50.0;
 const CSV_RUN_MAX: Duration = Duration::from_millis(100);
+/// The FMI 3.0 loop's stepping at most 10 % slower than the FMI 2.0 loop's.
+const FMI3_OVER_FMI2_MAX: f64 = 1.10;
 const SYNTHESIS_MAX: Duration = Duration::from_millis(50);
 
 /// Why the benchmark could not measure.
@@ -137,6 +141,8 @@ pub struct FmpyRunner {
 pub struct Options {
     /// Folder with the five packed FMUs.
     pub fmu_dir: PathBuf,
+    /// Folder with the five FMI 3.0 FMUs, or `None` to skip the FMI 3.0 loops.
+    pub fmu3_dir: Option<PathBuf>,
     /// Model time of each closed loop [s], a whole number of steps.
     pub stop: f64,
     /// Runs of each measurement (at least 1).
@@ -190,6 +196,8 @@ pub struct LoopBench {
     pub direct: Way,
     /// Packed FMUs through pamsim.
     pub pamsim: Way,
+    /// The FMI 3.0 FMUs through pamsim, when run.
+    pub pamsim3: Option<Way>,
     /// fmpy's `FMU2Slave` loop, when run.
     pub fmpy: Option<Way>,
 }
@@ -489,6 +497,20 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         })
         .collect::<Result<_, _>>()?;
     let loops = pamsim_loops(dir, options.stop, &fmus)?;
+    let fmus3: Vec<(PathBuf, Fmu)> = match &options.fmu3_dir {
+        Some(dir3) => compare::FMU_FILES
+            .iter()
+            .map(|f| {
+                let path = dir3.join(f);
+                Fmu::load(&path).map(|fmu| (path, fmu))
+            })
+            .collect::<Result<_, _>>()?,
+        None => Vec::new(),
+    };
+    let loops3 = match &options.fmu3_dir {
+        Some(dir3) => Some(pamsim_loops(dir3, options.stop, &fmus3)?),
+        None => None,
+    };
     let mut csv_scenario = Scenario::parse(BUILT_IN, Path::new("<built-in scenario>"), dir)?;
     csv_scenario.stop = options.stop;
     let csv_system = System::build(
@@ -509,6 +531,7 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
             controller: l.controller,
             direct: Way::default(),
             pamsim: Way::default(),
+            pamsim3: loops3.as_ref().map(|_| Way::default()),
             fmpy: None,
         })
         .collect();
@@ -523,7 +546,7 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
             format!("bench: round {round}/{repeat}")
         });
         let counted = round > 0;
-        time_loops(&loops, &mut results, steps, counted)?;
+        time_loops(&loops, loops3.as_deref(), &mut results, steps, counted)?;
         let (elapsed, plant_elapsed, synthesis_elapsed) =
             time_others(&csv_system, &csv_path, &commands)?;
         if counted {
@@ -559,16 +582,17 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
     })
 }
 
-/// One round of the direct and pamsim loops of every controller, checked to agree; the times
-/// are kept when the round is `counted`.
+/// One round of the direct and pamsim loops of every controller (and the FMI 3.0 ones of
+/// `loops3`), checked to agree; the times are kept when the round is `counted`.
 fn time_loops(
     loops: &[PamsimLoop],
+    loops3: Option<&[PamsimLoop]>,
     results: &mut [LoopBench],
     steps: u64,
     counted: bool,
 ) -> Result<(), BenchError> {
     let design_error = |controller| move |source| BenchError::Design { controller, source };
-    for (l, result) in loops.iter().zip(results.iter_mut()) {
+    for (i, (l, result)) in loops.iter().zip(results.iter_mut()).enumerate() {
         let direct = match l.controller {
             "PID" => run_direct(pid, steps, None),
             "TS" => run_direct(|| ts_law().map(TsLoop), steps, None),
@@ -593,6 +617,24 @@ fn time_loops(
         }
         (result.direct.y_final, result.direct.max_error) = (direct.y_final, direct.max_error);
         (result.pamsim.y_final, result.pamsim.max_error) = (y, max);
+        if let (Some(l3), Some(way)) = (loops3.and_then(|l3| l3.get(i)), &mut result.pamsim3) {
+            let (setup, _, _) = run_pamsim(&l3.one_step, l3.controller)?;
+            let (whole, y3, max3) = run_pamsim(&l3.full, l3.controller)?;
+            // The same binaries through the other API: the same bits.
+            agree(l.controller, "pamsim FMI 3.0", "final y [m]", y, y3)?;
+            agree(
+                l.controller,
+                "pamsim FMI 3.0",
+                "max tracking error [m]",
+                max,
+                max3,
+            )?;
+            if counted {
+                way.whole.runs.push(whole);
+                way.setup.runs.push(setup);
+            }
+            (way.y_final, way.max_error) = (y3, max3);
+        }
     }
     Ok(())
 }
@@ -648,7 +690,7 @@ fn ratio(a: Duration, b: Duration) -> f64 {
     a.as_secs_f64() / b.as_secs_f64()
 }
 
-/// The four speed targets, judged on `report` when it ran the full 20 s loops.
+/// The five speed targets, judged on `report` when it ran the full 20 s loops.
 pub fn targets(report: &Report) -> Vec<Target> {
     let full = report.stop == STOP;
     let judged = |met: bool| full.then_some(met);
@@ -673,6 +715,19 @@ pub fn targets(report: &Report) -> Vec<Target> {
             name: "NDOTS stepping, fmpy / pamsim".into(),
             measured,
             bound: format!(">= {FMPY_OVER_PAMSIM_MIN}"),
+            met,
+        });
+        let (measured, met) = match &l.pamsim3 {
+            Some(p3) => {
+                let r = ratio(p3.stepping(), l.pamsim.stepping());
+                (format!("{r:.3}"), judged(r <= FMI3_OVER_FMI2_MAX))
+            }
+            None => ("not run".into(), None),
+        };
+        out.push(Target {
+            name: "NDOTS stepping, pamsim FMI 3.0 / FMI 2.0".into(),
+            measured,
+            bound: format!("<= {FMI3_OVER_FMI2_MAX}"),
             met,
         });
     }
@@ -722,6 +777,7 @@ pub fn table(report: &Report) -> String {
         let ways = [
             ("direct", Some(&l.direct)),
             ("pamsim", Some(&l.pamsim)),
+            ("pamsim FMI 3.0", l.pamsim3.as_ref()),
             ("fmpy", l.fmpy.as_ref()),
         ];
         for (name, way) in ways {
@@ -779,6 +835,15 @@ fn ratios(s: &mut String, report: &Report) {
             ratio(l.pamsim.whole.median(), l.direct.whole.median()),
             ratio(l.pamsim.stepping(), l.direct.stepping())
         );
+        if let Some(p3) = &l.pamsim3 {
+            let _ = writeln!(
+                s,
+                "| {} pamsim FMI 3.0 / FMI 2.0 | {:.3} | {:.3} |",
+                l.controller,
+                ratio(p3.whole.median(), l.pamsim.whole.median()),
+                ratio(p3.stepping(), l.pamsim.stepping())
+            );
+        }
         if let Some(f) = &l.fmpy {
             let _ = writeln!(
                 s,
@@ -819,18 +884,27 @@ fn agreement(s: &mut String, report: &Report) {
                 .fmpy
                 .as_ref()
                 .map(|f| (f.y_final - l.direct.y_final).abs());
+            let fmi3 = l.pamsim3.as_ref().map(|p3| {
+                (p3.y_final - l.direct.y_final)
+                    .abs()
+                    .max((p3.max_error - l.direct.max_error).abs())
+            });
             [
                 (l.pamsim.y_final - l.direct.y_final).abs(),
                 (l.pamsim.max_error - l.direct.max_error).abs(),
             ]
             .into_iter()
             .chain(fmpy)
+            .chain(fmi3)
         })
         .fold(0.0, f64::max);
     let _ = write!(
         s,
         "\nDirect and pamsim agree on every loop (final y, max tracking error)"
     );
+    if report.loops.iter().any(|l| l.pamsim3.is_some()) {
+        let _ = write!(s, ", pamsim FMI 3.0 with pamsim FMI 2.0 bit for bit");
+    }
     if report.loops.iter().any(|l| l.fmpy.is_some()) {
         let _ = write!(s, ", fmpy on the final y of NDOTS");
     }

@@ -245,6 +245,9 @@ enum Command {
         /// Folder with the five FMUs (default: target/fmu, built on demand inside the workspace).
         #[arg(long, value_name = "DIR")]
         fmu_dir: Option<PathBuf>,
+        /// Folder with the five FMI 3.0 FMUs timed beside them (default: target/fmu3).
+        #[arg(long, value_name = "DIR")]
+        fmu3_dir: Option<PathBuf>,
     },
     /// Monte Carlo sweep of a scenario over drawn parameters and controllers, on all cores.
     #[command(after_help = SWEEP_EXAMPLES)]
@@ -299,7 +302,8 @@ fn main() -> ExitCode {
             no_fmpy,
             python,
             fmu_dir,
-        } => return bench_command(repeat, quick, no_fmpy, python, fmu_dir),
+            fmu3_dir,
+        } => return bench_command(repeat, quick, no_fmpy, python, fmu_dir, fmu3_dir),
         command => command,
     };
     let outcome = std::panic::catch_unwind(|| execute(command));
@@ -354,9 +358,11 @@ fn bench_command(
     no_fmpy: bool,
     python: Option<PathBuf>,
     fmu_dir: Option<PathBuf>,
+    fmu3_dir: Option<PathBuf>,
 ) -> ExitCode {
     let outcome = std::panic::catch_unwind(|| {
         let fmu_dir = fmu_folder(fmu_dir, &compare::FMU_FILES, compare::packed_folder(2))?;
+        let fmu3_dir = fmu_folder(fmu3_dir, &compare::FMU_FILES, compare::packed_folder(3))?;
         let root = bench::workspace_root();
         let fmpy = (!no_fmpy).then(|| bench::FmpyRunner {
             python: python
@@ -369,6 +375,7 @@ fn bench_command(
         });
         let options = bench::Options {
             fmu_dir,
+            fmu3_dir: Some(fmu3_dir),
             stop: if quick {
                 bench::QUICK_STOP
             } else {

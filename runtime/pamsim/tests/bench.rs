@@ -8,13 +8,14 @@
 
 mod common;
 
-use common::{fmu_dir, pamsim, workspace};
+use common::{fmu_dir, fmu3_dir, pamsim, workspace};
 use pam_model::Reference;
 use pamsim::bench::{self, AGREEMENT, FmpyRunner, Options, QUICK_STOP};
 
 fn quick(fmpy: Option<FmpyRunner>) -> bench::Report {
     let options = Options {
         fmu_dir: fmu_dir().to_owned(),
+        fmu3_dir: Some(fmu3_dir()),
         stop: QUICK_STOP,
         repeat: 1,
         fmpy,
@@ -57,10 +58,25 @@ fn direct_and_pamsim_agree_on_every_loop() {
         assert!(d.max_error > 0.0 && d.max_error < 1e-3, "{}", l.controller);
         assert_eq!(d.whole.runs.len(), 1);
         assert_eq!(p.setup.runs.len(), 1);
+        // The FMI 3.0 loop runs the same binaries through the other API: the same bits.
+        let p3 = l.pamsim3.as_ref().expect("the FMI 3.0 loop was run");
+        assert_eq!(
+            p3.y_final.to_bits(),
+            p.y_final.to_bits(),
+            "{}",
+            l.controller
+        );
+        assert_eq!(
+            p3.max_error.to_bits(),
+            p.max_error.to_bits(),
+            "{}",
+            l.controller
+        );
+        assert_eq!(p3.whole.runs.len(), 1);
     }
     // The targets are stated for 20 s loops: a quick run reports them without a verdict.
     let targets = bench::targets(&report);
-    assert_eq!(targets.len(), 4);
+    assert_eq!(targets.len(), 5);
     assert!(targets.iter().all(|t| t.met.is_none()), "{targets:?}");
 }
 
@@ -90,6 +106,9 @@ fn command_prints_the_table() {
         "| NDOTS | direct |",
         "| NDOTS | pamsim |",
         "| PID | pamsim |",
+        "| NDOTS | pamsim FMI 3.0 |",
+        "| NDOTS pamsim FMI 3.0 / FMI 2.0 |",
+        "NDOTS stepping, pamsim FMI 3.0 / FMI 2.0",
         "LMI synthesis",
     ] {
         assert!(out.stdout.contains(row), "no {row:?} in\n{}", out.stdout);
