@@ -42,7 +42,7 @@ pub(crate) fn open(path: &Path) -> Result<Fmi3Binding, String> {
 }
 
 /// The log callback given to every FMI 3.0 instance. `environment` is the instance's name (a
-/// `String` kept alive by the instance). Never unwinds ([`deliver`]).
+/// NUL-terminated string kept alive by the instance). Never unwinds ([`deliver`]).
 unsafe extern "C" fn log_message(
     environment: binding::fmi3InstanceEnvironment,
     status: binding::fmi3Status,
@@ -59,14 +59,11 @@ unsafe extern "C" fn log_message(
     };
     let _ = category;
     let message = text(message);
-    let name = if environment.is_null() {
-        ""
-    } else {
-        // SAFETY: every instance of this module passes a pointer to its own boxed `String`,
-        // which lives until after fmi3FreeInstance; FMI 3.0 hands that pointer back unchanged.
-        unsafe { &*(environment as *const String) }.as_str()
-    };
-    deliver(name, log_level(status), &message);
+    // The instance environment is the instance's name: every instance of this module passes
+    // the pointer of its own `CString`, which lives until after fmi3FreeInstance, and FMI 3.0
+    // hands it back unchanged.
+    let name = text(environment as *const c_char);
+    deliver(&name, log_level(status), &message);
 }
 
 /// The log level of a message of status `status`, as for FMI 2.0 messages.
@@ -123,9 +120,11 @@ pub struct Instance3 {
     in_event_mode: bool,
     /// Bytes of the last Boolean get or set.
     booleans: Vec<u8>,
-    /// The instance name, and the instance environment of the log callback: boxed so that it
-    /// does not move while the FMU holds the pointer.
-    name: Box<String>,
+    /// The instance name.
+    name: String,
+    /// The instance name once more, NUL-terminated: the instance environment of the log
+    /// callback, on the heap, so that it does not move while the FMU holds the pointer.
+    _environment: CString,
 }
 
 impl std::fmt::Debug for Instance3 {
@@ -151,10 +150,10 @@ impl Instance3 {
     ) -> Result<Instance3, InstantiateFailure> {
         let c = |s: &str| CString::new(s).map_err(|_| InstantiateFailure::Nul);
         let (c_name, c_token, c_resources) = (c(name)?, c(token)?, c(resource_path)?);
-        let owner = Box::new(name.to_owned());
-        let environment = &*owner as *const String as binding::fmi3InstanceEnvironment;
+        let environment = c_name.as_ptr() as binding::fmi3InstanceEnvironment;
         // SAFETY: the strings are NUL-terminated and outlive the call; `environment` points to
-        // the boxed name, kept in the returned instance until after fmi3FreeInstance; no
+        // the heap buffer of `c_name`, kept in the returned instance until after
+        // fmi3FreeInstance (moving a `CString` does not move its buffer); no
         // intermediate variables are requested (null pointer, count 0); the binding exports
         // fmi3InstantiateCoSimulation (checked by the loader).
         let instance = unsafe {
@@ -182,7 +181,8 @@ impl Instance3 {
             event_mode,
             in_event_mode: false,
             booleans: Vec::new(),
-            name: owner,
+            name: name.to_owned(),
+            _environment: c_name,
         })
     }
 
@@ -455,7 +455,7 @@ impl Component for Instance3 {
 impl Drop for Instance3 {
     fn drop(&mut self) {
         // SAFETY: `instance` came from fmi3InstantiateCoSimulation of this binding and is freed
-        // once, here; the boxed name (the log environment) is dropped after this call.
+        // once, here; the log environment (`_environment`) is dropped after this call.
         unsafe { self.binding.fmi3FreeInstance(self.instance) }
     }
 }

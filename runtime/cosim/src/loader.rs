@@ -112,17 +112,17 @@ pub enum ModelDescription<'a> {
 /// per FMU.
 enum Import {
     Fmi2 {
-        import: Fmi2Import,
-        _library: fmi::fmi2::binding::Fmi2Binding,
+        import: Box<Fmi2Import>,
+        _library: Box<fmi::fmi2::binding::Fmi2Binding>,
     },
     /// FMI 3.0 without the `fmi` crate's importer, whose schema refuses valid model
     /// descriptions (a `unit` on a `<Float64>`): the folder, the model description as
     /// [`crate::loader3`] reads it and the library's path.
     Fmi3 {
         dir: tempfile::TempDir,
-        md: crate::loader3::Fmi3Description,
+        md: Box<crate::loader3::Fmi3Description>,
         library: PathBuf,
-        _library: fmi::fmi3::binding::Fmi3Binding,
+        _library: Box<fmi::fmi3::binding::Fmi3Binding>,
     },
 }
 
@@ -240,8 +240,8 @@ impl Fmu {
                 let feedthrough = extra.feedthrough(&variables);
                 (
                     Import::Fmi2 {
-                        import,
-                        _library: binding,
+                        import: Box::new(import),
+                        _library: Box::new(binding),
                     },
                     identifier,
                     variables,
@@ -274,9 +274,9 @@ impl Fmu {
                 (
                     Import::Fmi3 {
                         dir,
-                        md,
+                        md: Box::new(md),
                         library,
-                        _library: binding,
+                        _library: Box::new(binding),
                     },
                     identifier,
                     variables,

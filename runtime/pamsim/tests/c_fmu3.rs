@@ -26,8 +26,12 @@ fmu = "Decay3.fmu"
 parameters = { k = 3.0, x0 = 2 }
 "#;
 
-/// `pamsim run` of `scenario` (written to `dir`) with `--out`; the CSV or the failure.
-fn run(dir: &Path, scenario: &str) -> Result<(Vec<String>, Vec<Vec<f64>>), (i32, String)> {
+/// A CSV as [`read_csv`] gives it: header and rows.
+type Csv = (Vec<String>, Vec<Vec<f64>>);
+
+/// `pamsim run` of `scenario` (written to `dir`) with `--out`; the CSV, or the exit code and
+/// stderr.
+fn run(dir: &Path, scenario: &str) -> Result<Csv, (i32, String)> {
     let path = dir.join("s.toml");
     std::fs::write(&path, scenario).unwrap();
     let csv = dir.join("out.csv");
