@@ -223,3 +223,51 @@ fn info_names_the_fmi_version_and_the_instantiation_token() {
         out.stdout
     );
 }
+
+#[test]
+fn an_ssp_of_fmi3_components_runs_like_its_scenario_and_like_fmi2() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::workspace().join("examples/paper.toml")).unwrap();
+    let with = |folder: &Path| {
+        text.replace("../target/fmu", &folder.display().to_string())
+            .replace("stop = 20.0", "stop = 2.0")
+    };
+    let csv = |name: &str, source: &Path| {
+        let out_path = dir.path().join(name);
+        let out = pamsim(&[
+            "run".as_ref(),
+            source.as_os_str(),
+            "--out".as_ref(),
+            out_path.as_os_str(),
+        ]);
+        assert_eq!(out.code, 0, "{}", out.stderr);
+        std::fs::read(out_path).unwrap()
+    };
+    let toml3 = dir.path().join("fmi3.toml");
+    std::fs::write(&toml3, with(&fmu3_dir())).unwrap();
+    assert!(
+        std::fs::read_to_string(&toml3)
+            .unwrap()
+            .contains("stop = 2.0")
+    );
+    let toml2 = dir.path().join("fmi2.toml");
+    std::fs::write(&toml2, with(fmu_dir())).unwrap();
+    let ssp = dir.path().join("fmi3.ssp");
+    let out = pamsim(&[
+        "ssp".as_ref(),
+        toml3.as_os_str(),
+        "--out".as_ref(),
+        ssp.as_os_str(),
+    ]);
+    assert_eq!(out.code, 0, "{}", out.stderr);
+    let from_ssp = csv("ssp.csv", &ssp);
+    let from_toml = csv("toml3.csv", &toml3);
+    assert!(
+        from_ssp == from_toml,
+        "the SSP of FMI 3.0 FMUs runs as its scenario"
+    );
+    assert!(
+        from_toml == csv("toml2.csv", &toml2),
+        "the FMI 3.0 run writes the FMI 2.0 run's CSV"
+    );
+}
