@@ -53,6 +53,38 @@ unsafe fn call<M: Model>(
     }
 }
 
+/// The guard of a call whose body runs no model code and cannot panic (a change of state and
+/// writes through checked out-pointers): [`call`] without the panic containment, which costs a
+/// few thread-local accesses per call and is paid by the Event Mode calls of every
+/// communication point (`fmi3EnterEventMode`, `fmi3UpdateDiscreteStates`, `fmi3EnterStepMode`).
+///
+/// # Safety
+/// As for [`call`].
+unsafe fn state_call<M: Model>(
+    c: sys::fmi3Instance,
+    function: &str,
+    mask: u8,
+    body: impl FnOnce(&mut Instance3<M>) -> CallResult,
+) -> sys::fmi3Status {
+    let ptr = c.cast::<Instance3<M>>();
+    if ptr.is_null() {
+        return ERROR;
+    }
+    // SAFETY: as in `call`.
+    let instance = unsafe { &mut *ptr };
+    if !instance.is_valid() {
+        return ERROR;
+    }
+    match instance
+        .inner
+        .check_phase(mask)
+        .and_then(|()| body(instance))
+    {
+        Ok(()) => OK,
+        Err(failure) => report(instance, function, failure),
+    }
+}
+
 /// Logs a failed call; a model failure leaves the instance in the error state.
 #[cold]
 #[inline(never)]
@@ -318,17 +350,32 @@ simple_call!(
     /// `fmi3ExitInitializationMode`: to Event Mode when the importer uses it, else to Step Mode.
     exit_initialization_mode, "fmi3ExitInitializationMode", allowed::EXIT_INIT, |inst| inst.exit_initialization()
 );
-simple_call!(
-    /// `fmi3EnterEventMode`: from Step Mode, if the instance was made with `eventModeUsed`.
-    enter_event_mode, "fmi3EnterEventMode", allowed::ENTER_EVENT, |inst| inst.enter_event_mode()
-);
-simple_call!(
-    /// `fmi3EnterStepMode`: from Event Mode.
-    enter_step_mode, "fmi3EnterStepMode", allowed::EVENT, |inst| {
-        inst.enter_step_mode();
-        Ok(())
+/// `fmi3EnterEventMode`: from Step Mode, if the instance was made with `eventModeUsed`.
+///
+/// # Safety
+/// As for every call on an instance.
+pub unsafe fn enter_event_mode<M: Model>(c: sys::fmi3Instance) -> sys::fmi3Status {
+    // SAFETY: forwarded contract; the body changes the state only.
+    unsafe {
+        state_call::<M>(c, "fmi3EnterEventMode", allowed::ENTER_EVENT, |inst| {
+            inst.enter_event_mode()
+        })
     }
-);
+}
+
+/// `fmi3EnterStepMode`: from Event Mode.
+///
+/// # Safety
+/// As for every call on an instance.
+pub unsafe fn enter_step_mode<M: Model>(c: sys::fmi3Instance) -> sys::fmi3Status {
+    // SAFETY: forwarded contract; the body changes the state only.
+    unsafe {
+        state_call::<M>(c, "fmi3EnterStepMode", allowed::EVENT, |inst| {
+            inst.enter_step_mode();
+            Ok(())
+        })
+    }
+}
 simple_call!(
     /// `fmi3Terminate`.
     terminate, "fmi3Terminate", allowed::TERMINATE, |inst| inst.inner.terminate()
@@ -768,9 +815,9 @@ pub unsafe fn update_discrete_states<M: Model>(
     next_event_time_defined: *mut u8,
     next_event_time: *mut f64,
 ) -> sys::fmi3Status {
-    // SAFETY: forwarded contract.
+    // SAFETY: forwarded contract; the body only writes through the checked out-pointers.
     unsafe {
-        call::<M>(c, "fmi3UpdateDiscreteStates", allowed::EVENT, |_| {
+        state_call::<M>(c, "fmi3UpdateDiscreteStates", allowed::EVENT, |_| {
             for (flag, what) in [
                 (discrete_states_need_update, "discreteStatesNeedUpdate"),
                 (terminate_simulation, "terminateSimulation"),
