@@ -1,5 +1,6 @@
 //! Loads any FMI 2.0 or FMI 3.0 co-simulation FMU, archive or unpacked folder, through the `fmi`
-//! crate's importers; the version comes from the model description's `fmiVersion`.
+//! crate (FMI 2.0: its importer; FMI 3.0: its binding, the model description read by
+//! [`crate::loader3`]); the version comes from the model description's `fmiVersion`.
 //!
 //! Each [`Fmu`] is extracted to its own temporary folder, every entry checked first
 //! ([`crate::archive`]: names, file types, sizes), and its library is opened once with
