@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TsController" guid="{461f488c-2a6e-7dbf-0458-a0cb8ce0b53e}" description="T-S fuzzy PDC tracking controller of the PAM (eq 18, d = 0) with gains from LMIs solved by Clarabel at the end of initialization" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TsController" guid="{cbc3c84f-cffb-2832-0b05-d82875604d1d}" description="T-S fuzzy PDC tracking controller of the PAM (eq 18, d = 0) with gains from LMIs solved by Clarabel at the end of initialization" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TsController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="Hz"><BaseUnit s="-1"/></Unit>
@@ -50,7 +50,7 @@
     <ScalarVariable name="p_cmd" valueReference="5" description="Pressure command u of eq 18, saturated to [p_min, p_max]" causality="output" variability="continuous" initial="calculated">
       <Real unit="Pa"/>
     </ScalarVariable>
-    <ScalarVariable name="subsystem" valueReference="6" description="Scheduled subsystem (eq 12) from the reference, numbered as PamPlant&apos;s: 2 inflating, 4 deflating below p0 (the paper&apos;s trajectory), 1 and 3 where the model&apos;s holding pressure at x_r exceeds p0" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="subsystem" valueReference="6" description="Scheduled subsystem (eq 12, on what schedule selects), numbered as PamPlant&apos;s: 2 inflating, 4 deflating below p0 (the paper&apos;s trajectory), 1 and 3 above p0" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
     <ScalarVariable name="w1" valueReference="7" description="Membership degree of the vertex f_min" causality="output" variability="continuous" initial="calculated">
@@ -248,14 +248,38 @@
     <ScalarVariable name="P4_22" valueReference="71" description="Lyapunov matrix P of subsystem 4, entry 22 (V = E&apos; P E, E = (e, e&apos;) in m, m/s)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="s2/m2"/>
     </ScalarVariable>
+    <ScalarVariable name="gain_source" valueReference="72" description="Where the gains come from: 0 the LMI synthesis that lmi_problem selects, 1 the paper&apos;s Tables II and III as printed, entering u = ... + H E as H = -H_printed (docs/paper-reading.md, Controllers)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="lmi_problem" valueReference="73" description="LMI problem of the synthesis: 0 decay rate alpha with minimum effort, 1 Theorem 1 as printed (feasibility of (28)-(30), no decay rate, no objective)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="schedule" valueReference="74" description="What the subsystem switch is scheduled on: 0 the reference (inflation while v_ref &gt;= 0, spring branch from the holding pressure at y_ref), 1 the measured state (the sign of v, the holding pressure at y), 2 the damping branch from the reference and the spring branch from the measured pressure p" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="2" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="p" valueReference="75" description="Measured chamber pressure (gauge), used only with schedule = 2; the start value is the nominal model&apos;s holding pressure at y = 0, below p0, so an unconnected p schedules as the reference does" causality="input" variability="continuous">
+      <Real unit="Pa" start="30304.285714285714"/>
+    </ScalarVariable>
+    <ScalarVariable name="paper_P1_eig" valueReference="76" description="Largest eigenvalue over the vertices of (A - B H)&apos; P + P (A - B H) (eq 40) for the paper&apos;s printed P1 and H1 on this model&apos;s subsystem 1, P in units of (0.01 m)^2: negative where the printed design is feasible" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="paper_P2_eig" valueReference="77" description="As paper_P1_eig for the printed P2, H2 on subsystem 2" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="paper_P3_eig" valueReference="78" description="As paper_P1_eig for the printed P3, H3 on subsystem 3" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="paper_P4_eig" valueReference="79" description="As paper_P1_eig for the printed P4, H4 on subsystem 4" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="6" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
-      <Unknown index="7" dependencies="1 2" dependenciesKind="dependent dependent"/>
-      <Unknown index="8" dependencies="1 2 4 5" dependenciesKind="dependent dependent dependent dependent"/>
-      <Unknown index="9" dependencies="1 2 4 5" dependenciesKind="dependent dependent dependent dependent"/>
-      <Unknown index="10" dependencies="1 2 4 5" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="6" dependencies="1 2 3 4 5 76" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="7" dependencies="1 2 4 5 76" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="8" dependencies="1 2 4 5 76" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="9" dependencies="1 2 4 5 76" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="10" dependencies="1 2 4 5 76" dependenciesKind="dependent dependent dependent dependent dependent"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="6"/>
@@ -295,6 +319,10 @@
       <Unknown index="70"/>
       <Unknown index="71"/>
       <Unknown index="72"/>
+      <Unknown index="77"/>
+      <Unknown index="78"/>
+      <Unknown index="79"/>
+      <Unknown index="80"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

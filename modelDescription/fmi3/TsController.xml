@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="TsController" instantiationToken="{461f488c-2a6e-7dbf-0458-a0cb8ce0b53e}" description="T-S fuzzy PDC tracking controller of the PAM (eq 18, d = 0) with gains from LMIs solved by Clarabel at the end of initialization" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="TsController" instantiationToken="{cbc3c84f-cffb-2832-0b05-d82875604d1d}" description="T-S fuzzy PDC tracking controller of the PAM (eq 18, d = 0) with gains from LMIs solved by Clarabel at the end of initialization" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="flat">
   <CoSimulation modelIdentifier="TsController" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="true" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="s"><BaseUnit s="1"/></Unit>
@@ -33,14 +33,14 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="20" stepSize="0.0001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="72" description="Simulation time" causality="independent" variability="continuous" unit="s"/>
+    <Float64 name="time" valueReference="80" description="Simulation time" causality="independent" variability="continuous" unit="s"/>
     <Float64 name="y_ref" valueReference="0" description="Reference contraction x_r" causality="input" variability="continuous" unit="m" start="0"/>
     <Float64 name="v_ref" valueReference="1" description="Reference velocity x_r&apos;" causality="input" variability="continuous" unit="m/s" start="0"/>
     <Float64 name="a_ref" valueReference="2" description="Reference acceleration x_r&apos;&apos; (used by the T-S laws, not by the PID)" causality="input" variability="continuous" unit="m/s2" start="0"/>
     <Float64 name="y" valueReference="3" description="Measured contraction x1" causality="input" variability="continuous" unit="m" start="0"/>
     <Float64 name="v" valueReference="4" description="Measured contraction velocity x2" causality="input" variability="continuous" unit="m/s" start="0"/>
     <Float64 name="p_cmd" valueReference="5" description="Pressure command u of eq 18, saturated to [p_min, p_max]" causality="output" variability="continuous" initial="calculated" unit="Pa"/>
-    <Int32 name="subsystem" valueReference="6" description="Scheduled subsystem (eq 12) from the reference, numbered as PamPlant&apos;s: 2 inflating, 4 deflating below p0 (the paper&apos;s trajectory), 1 and 3 where the model&apos;s holding pressure at x_r exceeds p0" causality="output" variability="discrete" initial="calculated"/>
+    <Int32 name="subsystem" valueReference="6" description="Scheduled subsystem (eq 12, on what schedule selects), numbered as PamPlant&apos;s: 2 inflating, 4 deflating below p0 (the paper&apos;s trajectory), 1 and 3 above p0" causality="output" variability="discrete" initial="calculated"/>
     <Float64 name="w1" valueReference="7" description="Membership degree of the vertex f_min" causality="output" variability="continuous" initial="calculated"/>
     <Float64 name="w2" valueReference="8" description="Membership degree of the vertex (f_min + f_max)/2" causality="output" variability="continuous" initial="calculated"/>
     <Float64 name="w3" valueReference="9" description="Membership degree of the vertex f_max" causality="output" variability="continuous" initial="calculated"/>
@@ -106,13 +106,21 @@
     <Float64 name="P4_11" valueReference="69" description="Lyapunov matrix P of subsystem 4, entry 11 (V = E&apos; P E, E = (e, e&apos;) in m, m/s)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="1/m2"/>
     <Float64 name="P4_12" valueReference="70" description="Lyapunov matrix P of subsystem 4, entry 12 (V = E&apos; P E, E = (e, e&apos;) in m, m/s)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="s/m2"/>
     <Float64 name="P4_22" valueReference="71" description="Lyapunov matrix P of subsystem 4, entry 22 (V = E&apos; P E, E = (e, e&apos;) in m, m/s)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="s2/m2"/>
+    <Int32 name="gain_source" valueReference="72" description="Where the gains come from: 0 the LMI synthesis that lmi_problem selects, 1 the paper&apos;s Tables II and III as printed, entering u = ... + H E as H = -H_printed (docs/paper-reading.md, Controllers)" causality="parameter" variability="fixed" initial="exact" min="0" max="1" start="0"/>
+    <Int32 name="lmi_problem" valueReference="73" description="LMI problem of the synthesis: 0 decay rate alpha with minimum effort, 1 Theorem 1 as printed (feasibility of (28)-(30), no decay rate, no objective)" causality="parameter" variability="fixed" initial="exact" min="0" max="1" start="0"/>
+    <Int32 name="schedule" valueReference="74" description="What the subsystem switch is scheduled on: 0 the reference (inflation while v_ref &gt;= 0, spring branch from the holding pressure at y_ref), 1 the measured state (the sign of v, the holding pressure at y), 2 the damping branch from the reference and the spring branch from the measured pressure p" causality="parameter" variability="fixed" initial="exact" min="0" max="2" start="0"/>
+    <Float64 name="p" valueReference="75" description="Measured chamber pressure (gauge), used only with schedule = 2; the start value is the nominal model&apos;s holding pressure at y = 0, below p0, so an unconnected p schedules as the reference does" causality="input" variability="continuous" unit="Pa" start="30304.285714285714"/>
+    <Float64 name="paper_P1_eig" valueReference="76" description="Largest eigenvalue over the vertices of (A - B H)&apos; P + P (A - B H) (eq 40) for the paper&apos;s printed P1 and H1 on this model&apos;s subsystem 1, P in units of (0.01 m)^2: negative where the printed design is feasible" causality="calculatedParameter" variability="fixed" initial="calculated"/>
+    <Float64 name="paper_P2_eig" valueReference="77" description="As paper_P1_eig for the printed P2, H2 on subsystem 2" causality="calculatedParameter" variability="fixed" initial="calculated"/>
+    <Float64 name="paper_P3_eig" valueReference="78" description="As paper_P1_eig for the printed P3, H3 on subsystem 3" causality="calculatedParameter" variability="fixed" initial="calculated"/>
+    <Float64 name="paper_P4_eig" valueReference="79" description="As paper_P1_eig for the printed P4, H4 on subsystem 4" causality="calculatedParameter" variability="fixed" initial="calculated"/>
   </ModelVariables>
   <ModelStructure>
-    <Output valueReference="5" dependencies="0 1 2 3 4" dependenciesKind="dependent dependent dependent dependent dependent"/>
-    <Output valueReference="6" dependencies="0 1" dependenciesKind="dependent dependent"/>
-    <Output valueReference="7" dependencies="0 1 3 4" dependenciesKind="dependent dependent dependent dependent"/>
-    <Output valueReference="8" dependencies="0 1 3 4" dependenciesKind="dependent dependent dependent dependent"/>
-    <Output valueReference="9" dependencies="0 1 3 4" dependenciesKind="dependent dependent dependent dependent"/>
+    <Output valueReference="5" dependencies="0 1 2 3 4 75" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+    <Output valueReference="6" dependencies="0 1 3 4 75" dependenciesKind="dependent dependent dependent dependent dependent"/>
+    <Output valueReference="7" dependencies="0 1 3 4 75" dependenciesKind="dependent dependent dependent dependent dependent"/>
+    <Output valueReference="8" dependencies="0 1 3 4 75" dependenciesKind="dependent dependent dependent dependent dependent"/>
+    <Output valueReference="9" dependencies="0 1 3 4 75" dependenciesKind="dependent dependent dependent dependent dependent"/>
     <InitialUnknown valueReference="5"/>
     <InitialUnknown valueReference="6"/>
     <InitialUnknown valueReference="7"/>
@@ -150,5 +158,9 @@
     <InitialUnknown valueReference="69"/>
     <InitialUnknown valueReference="70"/>
     <InitialUnknown valueReference="71"/>
+    <InitialUnknown valueReference="76"/>
+    <InitialUnknown valueReference="77"/>
+    <InitialUnknown valueReference="78"/>
+    <InitialUnknown valueReference="79"/>
   </ModelStructure>
 </fmiModelDescription>

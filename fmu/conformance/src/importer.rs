@@ -170,10 +170,11 @@ pub fn fmu_dir() -> PathBuf {
 }
 
 /// The FMUs of the project, by model identifier: every suite runs on all of them.
-pub const PACKED: [&str; 5] = [
+pub const PACKED: [&str; 6] = [
     "NdotsController",
     "PamPlant",
     "PamReference",
+    "PamSensor",
     "PidController",
     "TsController",
 ];
@@ -191,6 +192,7 @@ const FMU_SOURCES: &[&str] = &[
     "fmu/pid",
     "fmu/ts",
     "fmu/ndots",
+    "fmu/sensor",
     "modelDescription",
 ];
 
@@ -209,7 +211,7 @@ fn newest(path: &Path) -> Option<(std::time::SystemTime, PathBuf)> {
         .max()
 }
 
-/// The five FMUs of [`PACKED`] in [`fmu_dir`], sorted by name.
+/// The FMUs of [`PACKED`] in [`fmu_dir`], sorted by name.
 ///
 /// # Panics
 /// With the command to run when one is missing or older than a source it is built from

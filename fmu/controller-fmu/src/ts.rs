@@ -5,30 +5,30 @@
 use fmi2_export::{
     Log, ModelError, StateError, StateReader, StateWriter, Unit, Values, Variable, table,
 };
-use pam_control::{FuzzyDesign, Inversion, RangeOverride, TsLaw};
+use pam_control::{FuzzyDesign, GainDesign, Inversion, RangeOverride, Scheduling, TsLaw, paper};
 use pam_model::PlantParams;
 
 use crate::{Inputs, inputs};
 
-const INPUTS: &[u32] = &[vr::y_ref, vr::v_ref, vr::a_ref, vr::y, vr::v];
-const REF_INPUTS: &[u32] = &[vr::y_ref, vr::v_ref];
-const PREMISE_INPUTS: &[u32] = &[vr::y_ref, vr::v_ref, vr::y, vr::v];
+const INPUTS: &[u32] = &[vr::y_ref, vr::v_ref, vr::a_ref, vr::y, vr::v, vr::p];
+/// The subsystem is scheduled on the reference, the measured state or `p`, as `schedule` says.
+const SCHEDULE_INPUTS: &[u32] = &[vr::y_ref, vr::v_ref, vr::y, vr::v, vr::p];
 
 /// The outputs, from value reference 5 on.
 pub mod outputs {
-    use super::{INPUTS, PREMISE_INPUTS, REF_INPUTS};
+    use super::{INPUTS, SCHEDULE_INPUTS};
     use pam_control::LawOutput;
 
     fmi2_export::variables! {
         /// The law's outputs.
         pub const ROWS, mod vr, from crate::inputs::ROWS.len() as u32;
         p_cmd: Real output().unit("Pa").depends_on(INPUTS), "Pressure command u of eq 18, saturated to [p_min, p_max]";
-        subsystem: Integer output().depends_on(REF_INPUTS),
-            "Scheduled subsystem (eq 12) from the reference, numbered as PamPlant's: 2 inflating, 4 deflating \
-             below p0 (the paper's trajectory), 1 and 3 where the model's holding pressure at x_r exceeds p0";
-        w1: Real output().depends_on(PREMISE_INPUTS), "Membership degree of the vertex f_min";
-        w2: Real output().depends_on(PREMISE_INPUTS), "Membership degree of the vertex (f_min + f_max)/2";
-        w3: Real output().depends_on(PREMISE_INPUTS), "Membership degree of the vertex f_max";
+        subsystem: Integer output().depends_on(SCHEDULE_INPUTS),
+            "Scheduled subsystem (eq 12, on what schedule selects), numbered as PamPlant's: 2 inflating, 4 deflating \
+             below p0 (the paper's trajectory), 1 and 3 above p0";
+        w1: Real output().depends_on(SCHEDULE_INPUTS), "Membership degree of the vertex f_min";
+        w2: Real output().depends_on(SCHEDULE_INPUTS), "Membership degree of the vertex (f_min + f_max)/2";
+        w3: Real output().depends_on(SCHEDULE_INPUTS), "Membership degree of the vertex f_max";
     }
 
     /// Writes `p_cmd`, `subsystem` and the membership degrees.
@@ -43,7 +43,9 @@ pub mod outputs {
 
 /// The controller's plant model, from value reference 10 on.
 pub mod block {
-    crate::plant_block!((crate::inputs::ROWS.len() + crate::ts::outputs::ROWS.len()) as u32);
+    // After the last output, counted from its value reference rather than from the outputs'
+    // rows, which depend on the input `p` declared after this block.
+    crate::plant_block!(crate::ts::outputs::vr::w3 + 1);
 }
 
 /// The design parameters of [`Design`] and the synthesis results, from value reference 26 on.
@@ -103,6 +105,25 @@ pub mod design {
     P4_11: Real calculated_parameter().unit("1/m2"), "Lyapunov matrix P of subsystem 4, entry 11 (V = E' P E, E = (e, e') in m, m/s)";
     P4_12: Real calculated_parameter().unit("s/m2"), "Lyapunov matrix P of subsystem 4, entry 12 (V = E' P E, E = (e, e') in m, m/s)";
     P4_22: Real calculated_parameter().unit("s2/m2"), "Lyapunov matrix P of subsystem 4, entry 22 (V = E' P E, E = (e, e') in m, m/s)";
+        gain_source: Integer parameter().min(0.0).max(1.0),
+            "Where the gains come from: 0 the LMI synthesis that lmi_problem selects, 1 the paper's Tables II and III \
+             as printed, entering u = ... + H E as H = -H_printed (docs/paper-reading.md, Controllers)" => gain_source;
+        lmi_problem: Integer parameter().min(0.0).max(1.0),
+            "LMI problem of the synthesis: 0 decay rate alpha with minimum effort, 1 Theorem 1 as printed \
+             (feasibility of (28)-(30), no decay rate, no objective)" => lmi_problem;
+        schedule: Integer parameter().min(0.0).max(2.0),
+            "What the subsystem switch is scheduled on: 0 the reference (inflation while v_ref >= 0, spring branch \
+             from the holding pressure at y_ref), 1 the measured state (the sign of v, the holding pressure at y), \
+             2 the damping branch from the reference and the spring branch from the measured pressure p" => schedule;
+        p: Real input(pam_model::PlantParams::NOMINAL.holding_pressure(0.0)).unit("Pa"),
+            "Measured chamber pressure (gauge), used only with schedule = 2; the start value is the nominal model's \
+             holding pressure at y = 0, below p0, so an unconnected p schedules as the reference does";
+        paper_P1_eig: Real calculated_parameter(),
+            "Largest eigenvalue over the vertices of (A - B H)' P + P (A - B H) (eq 40) for the paper's printed P1 and \
+             H1 on this model's subsystem 1, P in units of (0.01 m)^2: negative where the printed design is feasible";
+        paper_P2_eig: Real calculated_parameter(), "As paper_P1_eig for the printed P2, H2 on subsystem 2";
+        paper_P3_eig: Real calculated_parameter(), "As paper_P1_eig for the printed P3, H3 on subsystem 3";
+        paper_P4_eig: Real calculated_parameter(), "As paper_P1_eig for the printed P4, H4 on subsystem 4";
     }
 }
 
@@ -153,6 +174,12 @@ pub struct Design {
     pub fuzzy: FuzzyDesign,
     /// Decay rate the LMIs impose [1/s].
     pub alpha: f64,
+    /// The parameter `gain_source`: 0 the LMI synthesis, 1 the printed gains.
+    pub gain_source: i32,
+    /// The parameter `lmi_problem`: 0 minimum effort with decay `alpha`, 1 Theorem 1 as printed.
+    pub lmi_problem: i32,
+    /// The parameter `schedule`: [`Scheduling::from_index`].
+    pub schedule: i32,
 }
 
 /// A zero override means "computed along the reference" (f is positive wherever the law can use
@@ -168,7 +195,25 @@ impl Design {
         params: PlantParams::NOMINAL,
         fuzzy: FuzzyDesign::PAPER,
         alpha: 20.0,
+        gain_source: 0,
+        lmi_problem: 0,
+        schedule: 0,
     };
+
+    /// The gain design that `gain_source`, `lmi_problem` and `alpha` select (the layer keeps the
+    /// indices in their declared ranges).
+    pub fn gain_design(&self) -> GainDesign {
+        match (self.gain_source, self.lmi_problem) {
+            (1, _) => GainDesign::Printed,
+            (_, 1) => GainDesign::Theorem1,
+            _ => GainDesign::MinimumEffort { alpha: self.alpha },
+        }
+    }
+
+    /// The scheduling that `schedule` selects.
+    pub fn scheduling(&self) -> Scheduling {
+        Scheduling::from_index(self.schedule).unwrap_or_default()
+    }
 
     /// Reads the design from the parameters: the declared fields, the model block and the range
     /// overrides, whose zero means "none".
@@ -184,9 +229,11 @@ impl Design {
         d
     }
 
-    /// Synthesises the gains by LMIs for `inversion`; `model` names the FMU in the message.
+    /// Designs the law for `inversion` with the gains and the scheduling the parameters select;
+    /// `model` names the FMU in the message.
     pub fn synthesize(&self, inversion: Inversion, model: &str) -> Result<TsLaw, ModelError> {
-        TsLaw::design(&self.params, &self.fuzzy, self.alpha, inversion)
+        TsLaw::design_with(&self.params, &self.fuzzy, self.gain_design(), inversion)
+            .map(|law| law.with_scheduling(self.scheduling()))
             .map_err(|e| ModelError::new(format!("{model}: gain synthesis failed: {e}")))
     }
 }
@@ -296,17 +343,37 @@ pub fn write_design(law: &TsLaw, values: &mut Values) {
         values.set_real(p[i][1], g.p[0][1]);
         values.set_real(p[i][2], g.p[1][1]);
     }
+    let paper_eig = [
+        vr::paper_P1_eig,
+        vr::paper_P2_eig,
+        vr::paper_P3_eig,
+        vr::paper_P4_eig,
+    ];
+    for (k, check) in paper_eig.iter().zip(paper::check_printed(law.subsystems())) {
+        values.set_real(*k, check.max_lyapunov_eigenvalue);
+    }
 }
 
 /// Evaluates the law at the inputs with the disturbance estimate `d_hat` and writes `p_cmd`,
 /// `subsystem` and the membership degrees.
 pub fn write_outputs(law: &TsLaw, d_hat: f64, values: &mut Values) {
     let Inputs { reference, y, v } = inputs::inputs(values);
-    outputs::write(&law.evaluate(&reference, y, v, d_hat), values);
+    let p = values.real(vr::p);
+    outputs::write(
+        &law.evaluate_with_pressure(&reference, y, v, p, d_hat),
+        values,
+    );
 }
 
-/// Logs each subsystem's gains, Lyapunov matrix, certified decay rate and solver outcome.
-pub fn log_gains(log: &Log, model: &str, law: &TsLaw, alpha: f64) {
+/// Logs the design's choices and each subsystem's gains, Lyapunov matrix, certified decay rate
+/// and solver outcome.
+pub fn log_gains(log: &Log, model: &str, law: &TsLaw, design: &Design) {
+    let alpha = design.alpha;
+    log.info(&format!(
+        "{model}: gains {:?}, scheduling {:?}",
+        design.gain_design(),
+        design.scheduling()
+    ));
     for g in law.gains() {
         log.info(&format!(
             "{model}: subsystem {}: H = [{:e} Pa/m, {:e} Pa s/m], P = [[{:e}, {:e}], [{:e}, {:e}]], \
@@ -336,7 +403,11 @@ mod tests {
         assert_eq!(d, Design::PAPER);
         assert_eq!(
             (vr::p_cmd, vr::F0, vr::alpha, vr::P4_22, ROWS),
-            (5, 10, 26, 71, 72)
+            (5, 10, 26, 71, 80)
+        );
+        assert_eq!(
+            (vr::gain_source, vr::lmi_problem, vr::schedule, vr::p),
+            (72, 73, 74, 75)
         );
     }
 }

@@ -28,7 +28,10 @@ mod observer {
             "Disturbance estimate d_hat = z + c1 y + c2 v (eq 25)";
         c1: Real parameter().unit("1/s2"), "Observer gain on the position (eq 27; cancels in the estimate)" => c1;
         c2: Real parameter().unit("1/s").min(0.0),
-            "Observer gain on the velocity (eq 30: c2 > 0), the rate of d_tilde' = -c2 d_tilde" => c2;
+            "Observer gain on the velocity per second (eq 30: c2 > 0), the rate of d_tilde' = -c2 d_tilde. The \
+             paper prints 0.003: read per 1e-4 s sample (this default) that is 30 1/s, read per second 0.003 1/s \
+             (a 333 s time constant: NDOTS would equal TS). The forward-Euler observer needs c2 h < 2: \
+             initialization refuses a larger c2 at the default step 1e-4 s, and a step refuses it at its own h" => c2;
         inversion: Integer parameter(0).min(0.0).max(1.0),
             "Input gain the law inverts: 0 the paper's fuzzy blend, 1 the exact f(y, v)";
     }
@@ -95,6 +98,21 @@ impl Design {
     }
 }
 
+/// Refuses a step `h` [s] at which the forward-Euler observer diverges, with the reason.
+fn check_step(observer: &DisturbanceObserver, h: f64) -> Result<(), ModelError> {
+    observer
+        .check_step(h)
+        .map_err(|e| ModelError::new(format!("{}: {e}", Design::MODEL)))
+}
+
+impl Design {
+    /// Checks c1 and c2 (eq 30) and, since FMI tells no step before the first one, `c2 h` at the
+    /// default experiment's step.
+    fn check_observer(&self) -> Result<(), ModelError> {
+        check_step(&self.observer_at(0.0, 0.0)?, INFO.default_experiment.2)
+    }
+}
+
 impl LawDesign for Design {
     const MODEL: &'static str = "NdotsController";
 
@@ -107,8 +125,7 @@ impl LawDesign for Design {
     }
 
     fn synthesize(&self) -> Result<TsLaw, ModelError> {
-        // Checks c1 and c2 (eq 30) before the synthesis.
-        self.observer_at(0.0, 0.0)?;
+        self.check_observer()?;
         self.ts.synthesize(self.inversion, Self::MODEL)
     }
 }
@@ -162,7 +179,7 @@ impl Model for NdotsController {
 
     fn exit_initialization(&mut self, values: &mut Values, log: &Log) -> Result<(), ModelError> {
         let (design, law) = self.synthesis.renew(values)?;
-        ts::log_gains(log, Design::MODEL, law, design.ts.alpha);
+        ts::log_gains(log, Design::MODEL, law, &design.ts);
         log.info(&format!(
             "NdotsController: observer c1 = {} 1/s2, c2 = {} 1/s, inversion {:?}",
             design.gains.c1, design.gains.c2, design.inversion
@@ -184,6 +201,7 @@ impl Model for NdotsController {
     /// command the law applies there: the `p_cmd` and `subsystem` that the outputs hold at `time`.
     fn do_step(&mut self, values: &mut Values, _time: f64, step: f64) -> Result<(), ModelError> {
         let (law, observer) = self.running(values)?;
+        check_step(observer, step)?;
         let subsystem = Subsystem::from_number(values.integer(vr::subsystem))
             .ok_or_else(|| ModelError::new("NdotsController: no subsystem scheduled"))?;
         let (y, v) = (values.real(vr::y), values.real(vr::v));
@@ -242,6 +260,18 @@ mod tests {
             (d.gains, d.inversion),
             (Gains::PAPER, Inversion::FuzzyBlend)
         );
-        assert_eq!((vr::d_hat, vr::inversion), (72, 75));
+        assert_eq!((vr::d_hat, vr::inversion), (80, 83));
+    }
+
+    #[test]
+    fn initialization_refuses_a_c2_at_which_the_euler_observer_diverges() {
+        // Forward Euler keeps d_tilde(n+1) = (1 - c2 h) d_tilde(n) bounded only for c2 h < 2;
+        // at the default step 1e-4 s that is c2 < 20 000 1/s.
+        let mut values = Values::from_table(&VARIABLES);
+        values.set_real(vr::c2, 2.0e4);
+        let err = Design::from_values(&values).synthesize().unwrap_err();
+        assert!(err.to_string().contains("c2 h < 2"), "{err}");
+        values.set_real(vr::c2, 1.9e4);
+        assert!(Design::from_values(&values).check_observer().is_ok());
     }
 }

@@ -64,7 +64,7 @@ impl Model for TsController {
 
     fn exit_initialization(&mut self, values: &mut Values, log: &Log) -> Result<(), ModelError> {
         let (design, law) = self.synthesis.renew(values)?;
-        ts::log_gains(log, Design::MODEL, law, design.0.alpha);
+        ts::log_gains(log, Design::MODEL, law, &design.0);
         ts::write_design(law, values);
         ts::write_outputs(law, 0.0, values);
         Ok(())
