@@ -4,11 +4,16 @@
 //! - **a**: the plant equals the controller's model (the controller is told the load);
 //! - **b**: plant `F0 x1.15`, `F1 x0.90`, every K and B `x1.15`; the controller keeps the
 //!   nominal model and is not told the load;
-//! - **c**: b plus a 30 ms pressure lag (`tau_p = 0.03`) and saturation to 0..700 kPa.
+//! - **c**: b plus a 30 ms pressure lag (`tau_p = 0.03`) and saturation to 0..700 kPa;
+//! - **d**: c seen through PamSensor (its encoder defaults): the controller's `y` and `v` are the
+//!   sensor's `y_meas` and `v_est` of the plant's `y`, as on the paper's rig.
 //!
-//! Each of the 18 loops runs 20 s at h = 1e-4 s; the metrics are max and RMS of
-//! `|y_ref - y|` from 0.5 s on. The loops are independent and run on all cores, each worker
-//! owning its FMU instances; the FMUs themselves are loaded once.
+//! Beside the main table ([`MAIN`]) two more sections run: the paper's own design (its printed
+//! gains, and Theorem 1 as printed) in conditions a-c ([`PAPER_DESIGN`]) and the scheduling of
+//! the subsystem switch ([`SCHEDULING`]). Each loop runs 20 s at h = 1e-4 s; the metrics are max
+//! and RMS of `|y_ref - y|` (the plant's true `y`) from 0.5 s on and over the whole run. The loops
+//! are independent and run on all cores, each worker owning its FMU instances; the FMUs
+//! themselves are loaded once.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -44,14 +49,144 @@ pub const STEP: f64 = 1e-4;
 pub const METRIC_FROM: f64 = 0.5;
 /// Rows are kept for the figures every this many steps (1 ms).
 pub const RECORD_EVERY: u64 = 10;
+/// The sensor of condition d.
+pub const SENSOR_FILE: &str = "PamSensor.fmu";
 /// FMU files the comparison needs.
-pub const FMU_FILES: [&str; 5] = [
+pub const FMU_FILES: [&str; 6] = [
     "PamReference.fmu",
     "PamPlant.fmu",
     "PidController.fmu",
     "TsController.fmu",
     "NdotsController.fmu",
+    SENSOR_FILE,
 ];
+
+/// The maximum absolute tracking errors [mm] the paper reports from its experiment, by load
+/// [kg]: PID, TS, NDOTS (the paper gives no TS figure with the load).
+pub const PAPER_MAX_MM: [(f64, [Option<f64>; 3]); 2] = [
+    (0.0, [Some(0.83), Some(1.18), Some(0.74)]),
+    (2.5, [Some(7.4), None, Some(1.88)]),
+];
+
+/// A column of a table: a controller FMU with integer parameters beyond the condition's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Column {
+    /// Display name, unique over all sections.
+    pub name: &'static str,
+    /// FMU file.
+    pub file: &'static str,
+    /// Parameters set on the controller (`gain_source`, `lmi_problem`, `schedule`).
+    pub parameters: &'static [(&'static str, i64)],
+}
+
+impl Column {
+    /// A controller of [`CONTROLLERS`] with its defaults.
+    const fn plain(controller: (&'static str, &'static str)) -> Column {
+        Column {
+            name: controller.0,
+            file: controller.1,
+            parameters: &[],
+        }
+    }
+
+    /// Whether the column schedules on the measured pressure, which needs `plant.p` wired.
+    fn needs_pressure(&self) -> bool {
+        self.parameters.contains(&("schedule", 2))
+    }
+}
+
+/// A table of the comparison: columns, and the conditions that are its rows (at both loads).
+#[derive(Debug, Clone, Copy)]
+pub struct Section {
+    /// Heading.
+    pub title: &'static str,
+    /// Controllers compared.
+    pub columns: &'static [Column],
+    /// Conditions run.
+    pub conditions: &'static [Condition],
+}
+
+/// The main table: PID, TS and NDOTS with their defaults in every condition.
+pub const MAIN: Section = Section {
+    title: "PID, TS and NDOTS (our reading of the paper)",
+    columns: &[
+        Column::plain(CONTROLLERS[0]),
+        Column::plain(CONTROLLERS[1]),
+        Column::plain(CONTROLLERS[2]),
+    ],
+    conditions: &Condition::ALL,
+};
+
+/// The paper's design as printed: the gains of Tables II and III (`gain_source = 1`) and
+/// Theorem 1's feasibility problem (`lmi_problem = 1`), in the conditions of the plant alone.
+pub const PAPER_DESIGN: Section = Section {
+    title: "The paper's design: printed gains (Tables II, III) and Theorem 1 as printed",
+    columns: &[
+        Column {
+            name: "TS printed",
+            file: CONTROLLERS[1].1,
+            parameters: &[("gain_source", 1)],
+        },
+        Column {
+            name: "NDOTS printed",
+            file: CONTROLLERS[2].1,
+            parameters: &[("gain_source", 1)],
+        },
+        Column {
+            name: "TS Thm 1",
+            file: CONTROLLERS[1].1,
+            parameters: &[("lmi_problem", 1)],
+        },
+        Column {
+            name: "NDOTS Thm 1",
+            file: CONTROLLERS[2].1,
+            parameters: &[("lmi_problem", 1)],
+        },
+    ],
+    conditions: &Condition::PLANT,
+};
+
+/// The subsystem switch scheduled on the reference (`schedule = 0`), the measured state (1) or
+/// the plant's measured pressure (2), in the conditions where plant and model differ.
+pub const SCHEDULING: Section = Section {
+    title: "Scheduling of the subsystem switch: reference, measured state, measured pressure",
+    columns: &[
+        Column {
+            name: "TS ref",
+            file: CONTROLLERS[1].1,
+            parameters: &[("schedule", 0)],
+        },
+        Column {
+            name: "TS state",
+            file: CONTROLLERS[1].1,
+            parameters: &[("schedule", 1)],
+        },
+        Column {
+            name: "TS p",
+            file: CONTROLLERS[1].1,
+            parameters: &[("schedule", 2)],
+        },
+        Column {
+            name: "NDOTS ref",
+            file: CONTROLLERS[2].1,
+            parameters: &[("schedule", 0)],
+        },
+        Column {
+            name: "NDOTS state",
+            file: CONTROLLERS[2].1,
+            parameters: &[("schedule", 1)],
+        },
+        Column {
+            name: "NDOTS p",
+            file: CONTROLLERS[2].1,
+            parameters: &[("schedule", 2)],
+        },
+    ],
+    conditions: &[Condition::B, Condition::C, Condition::D],
+};
+
+/// Every section, in the order of the output.
+pub const SECTIONS: [Section; 3] = [MAIN, PAPER_DESIGN, SCHEDULING];
 
 /// A test condition.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,11 +197,16 @@ pub enum Condition {
     B,
     /// B plus pressure lag and saturation.
     C,
+    /// C seen through PamSensor.
+    D,
 }
 
 impl Condition {
-    /// All three, in order.
-    pub const ALL: [Condition; 3] = [Condition::A, Condition::B, Condition::C];
+    /// All four, in order.
+    pub const ALL: [Condition; 4] = [Condition::A, Condition::B, Condition::C, Condition::D];
+
+    /// The conditions of the plant and the controller alone (a-c): the SSP parameter sets.
+    pub const PLANT: [Condition; 3] = [Condition::A, Condition::B, Condition::C];
 
     /// `a`, `b` or `c`.
     pub fn letter(self) -> &'static str {
@@ -74,6 +214,7 @@ impl Condition {
             Condition::A => "a",
             Condition::B => "b",
             Condition::C => "c",
+            Condition::D => "d",
         }
     }
 
@@ -83,6 +224,7 @@ impl Condition {
             Condition::A => "plant = model",
             Condition::B => "plant off, load not told",
             Condition::C => "b + 30 ms lag, 0..700 kPa",
+            Condition::D => "c through PamSensor",
         }
     }
 
@@ -125,7 +267,7 @@ impl Condition {
                 })?;
             p.insert(name.to_owned(), Value::Float(nominal * factor));
         }
-        if self == Condition::C {
+        if matches!(self, Condition::C | Condition::D) {
             p.insert("tau_p".to_owned(), Value::Float(0.03));
             p.insert("p_min".to_owned(), Value::Float(0.0));
             p.insert("p_max".to_owned(), Value::Float(700e3));
@@ -144,7 +286,7 @@ impl Condition {
     }
 }
 
-/// The conditions a, b and c at both loads as parameter sets of a scenario with the components
+/// The conditions a, b and c ([`Condition::PLANT`]) at both loads as parameter sets of a scenario with the components
 /// `plant` and `controller` (as [`scenario`] names them), for `pamsim ssp --conditions`.
 pub fn parameter_sets<'f>(
     scenario: &Scenario,
@@ -171,7 +313,7 @@ pub fn parameter_sets<'f>(
     };
     let (plant, controller) = (fmu_of("plant")?, fmu_of("controller")?);
     let mut sets = Vec::new();
-    for condition in Condition::ALL {
+    for condition in Condition::PLANT {
         for load in LOADS {
             let values = BTreeMap::from([
                 ("plant".to_owned(), condition.plant_parameters(plant, load)?),
@@ -201,12 +343,16 @@ pub struct LoopResult {
     pub condition: Condition,
     /// Plant load [kg].
     pub load: f64,
-    /// Controller display name.
+    /// Column name ([`Column::name`]).
     pub controller: &'static str,
     /// Max of `|y_ref - y|` from 0.5 s on [m].
     pub max: f64,
     /// RMS of `y_ref - y` from 0.5 s on [m].
     pub rms: f64,
+    /// Max of `|y_ref - y|` over the whole run, from t = 0 [m].
+    pub max_all: f64,
+    /// RMS of `y_ref - y` over the whole run [m].
+    pub rms_all: f64,
     /// Recorded times, every 1 ms [s].
     pub time: Vec<f64>,
     /// Reference position [m].
@@ -218,7 +364,7 @@ pub struct LoopResult {
 /// Outcome of a whole comparison.
 #[derive(Debug)]
 pub struct Comparison {
-    /// 18 results, ordered by condition, load, controller.
+    /// The results, section by section ([`SECTIONS`]), then by condition, load, column.
     pub loops: Vec<LoopResult>,
     /// Wall-clock time of all loops.
     pub elapsed: Duration,
@@ -262,19 +408,77 @@ pub fn scenario(
             wire("plant.v", "controller.v"),
             wire("controller.p_cmd", "plant.p_cmd"),
         ],
-        metrics: vec![Metric {
-            name: "tracking".into(),
-            reference: "reference.y_ref".into(),
-            signal: "plant.y".into(),
-            from: Some(METRIC_FROM),
-        }],
+        metrics: vec![
+            Metric {
+                name: "tracking".into(),
+                reference: "reference.y_ref".into(),
+                signal: "plant.y".into(),
+                from: Some(METRIC_FROM),
+            },
+            Metric {
+                name: "tracking_whole_run".into(),
+                reference: "reference.y_ref".into(),
+                signal: "plant.y".into(),
+                from: None,
+            },
+        ],
     }
 }
 
-/// Runs the 18 loops with FMUs from `dir` on `jobs` threads; `progress(done, total)` is called
-/// from the calling thread about ten times a second and once at the end.
+/// The scenario of one loop of `column` in `condition`: [`scenario`] with the column's
+/// parameters, the plant's `p` wired to the controller for a pressure scheduling, and in
+/// condition d PamSensor between the plant's `y` and the controller's `y` and `v`.
+pub fn loop_scenario(
+    dir: &Path,
+    condition: Condition,
+    column: &Column,
+    plant_parameters: BTreeMap<String, Value>,
+    mut controller_parameters: BTreeMap<String, Value>,
+) -> Scenario {
+    for (name, value) in column.parameters {
+        controller_parameters.insert((*name).to_owned(), Value::Integer(*value));
+    }
+    let mut s = scenario(dir, column.file, plant_parameters, controller_parameters);
+    let wire = |from: &str, to: &str| Connection {
+        from: from.to_owned(),
+        to: to.to_owned(),
+    };
+    if column.needs_pressure() {
+        s.connections.push(wire("plant.p", "controller.p"));
+    }
+    if condition == Condition::D {
+        s.components.push(Component {
+            name: "sensor".to_owned(),
+            fmu: dir.join(SENSOR_FILE),
+            logging: false,
+            parameters: BTreeMap::new(),
+        });
+        s.connections
+            .retain(|c| c.to != "controller.y" && c.to != "controller.v");
+        s.connections.extend([
+            wire("plant.y", "sensor.y"),
+            wire("sensor.y_meas", "controller.y"),
+            wire("sensor.v_est", "controller.v"),
+        ]);
+    }
+    s
+}
+
+/// Runs the loops of every section ([`SECTIONS`]) with FMUs from `dir` on `jobs` threads;
+/// `progress(done, total)` is called from the calling thread about ten times a second and once
+/// at the end.
 pub fn run(
     dir: &Path,
+    jobs: usize,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Comparison, Error> {
+    run_sections(dir, &SECTIONS, jobs, progress)
+}
+
+/// [`run`] for the loops of `sections` only.
+pub fn run_sections(
+    dir: &Path,
+    sections: &[Section],
     jobs: usize,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Comparison, Error> {
@@ -285,7 +489,7 @@ pub fn run(
             Fmu::load(&path).map(|fmu| (path, fmu))
         })
         .collect::<Result<_, _>>()?;
-    let plans = plans(dir, fmus.as_slice())?;
+    let plans = plans(dir, sections, fmus.as_slice())?;
     let total = plans.len();
     let jobs = jobs.clamp(1, total);
     let next = AtomicUsize::new(0);
@@ -304,13 +508,15 @@ pub fn run(
                     let rows = usize::try_from(system.recorded_rows()).unwrap_or(0);
                     let mut rec = MemoryRecorder::with_rows(rows);
                     let outcome = system.run(&mut rec).map(|summary| {
-                        let m = &summary.metrics[0];
+                        let (m, all) = (&summary.metrics[0], &summary.metrics[1]);
                         LoopResult {
                             condition: *condition,
                             load: *load,
                             controller,
                             max: m.max,
                             rms: m.rms,
+                            max_all: all.max,
+                            rms_all: all.rms,
                             y_ref: rec.column("reference.y_ref").unwrap_or_default().to_vec(),
                             y: rec.column("plant.y").unwrap_or_default().to_vec(),
                             time: std::mem::take(&mut rec.time),
@@ -345,21 +551,30 @@ pub fn run(
 /// One closed loop to run, with its condition, load and controller name.
 type Plan<'f> = (Condition, f64, &'static str, System<'f>);
 
-/// The 18 systems, condition by condition, load by load, controller by controller.
-fn plans<'f>(dir: &Path, source: &'f [(PathBuf, Fmu)]) -> Result<Vec<Plan<'f>>, Error> {
+/// The systems of every section, condition by condition, load by load, column by column.
+fn plans<'f>(
+    dir: &Path,
+    sections: &[Section],
+    source: &'f [(PathBuf, Fmu)],
+) -> Result<Vec<Plan<'f>>, Error> {
     let plant = source.fmu(&dir.join("PamPlant.fmu"))?;
     let mut plans = Vec::new();
-    for condition in Condition::ALL {
-        for load in LOADS {
-            for (controller, file) in CONTROLLERS {
-                let told = condition.controller_parameters(source.fmu(&dir.join(file))?, load);
-                let s = scenario(dir, file, condition.plant_parameters(plant, load)?, told);
-                let origin = PathBuf::from(format!(
-                    "compare {} {load} kg {controller}",
-                    condition.letter()
-                ));
-                let system = System::build(&s, &origin, source)?;
-                plans.push((condition, load, controller, system));
+    for section in sections {
+        for &condition in section.conditions {
+            for load in LOADS {
+                for column in section.columns {
+                    let controller = source.fmu(&dir.join(column.file))?;
+                    let told = condition.controller_parameters(controller, load);
+                    let plant_parameters = condition.plant_parameters(plant, load)?;
+                    let s = loop_scenario(dir, condition, column, plant_parameters, told);
+                    let origin = PathBuf::from(format!(
+                        "compare {} {load} kg {}",
+                        condition.letter(),
+                        column.name
+                    ));
+                    let system = System::build(&s, &origin, source)?;
+                    plans.push((condition, load, column.name, system));
+                }
             }
         }
     }
@@ -377,67 +592,205 @@ fn find<'a>(
         .find(|r| r.condition == c && r.load == load && r.controller == ctrl)
 }
 
-/// The table in the style of the paper: max and RMS error in mm per controller.
+/// The four metrics of a loop in mm: max and RMS after [`METRIC_FROM`], then from t = 0.
+fn metrics_mm(r: &LoopResult) -> [f64; 4] {
+    [r.max, r.rms, r.max_all, r.rms_all].map(|v| v * 1e3)
+}
+
+/// The paper's ordering of the maximum errors at `load`: column names from the smallest error
+/// to the largest, from [`PAPER_MAX_MM`].
+pub fn paper_ordering(load: f64) -> Vec<&'static str> {
+    let mut named: Vec<(&'static str, f64)> = PAPER_MAX_MM
+        .iter()
+        .filter(|(l, _)| *l == load)
+        .flat_map(|(_, maxima)| {
+            CONTROLLERS
+                .iter()
+                .zip(maxima)
+                .filter_map(|((name, _), m)| m.map(|m| (*name, m)))
+        })
+        .collect();
+    named.sort_by(|a, b| a.1.total_cmp(&b.1));
+    named.into_iter().map(|(n, _)| n).collect()
+}
+
+/// Whether our maximum errors in `condition` at `load` keep the paper's ordering there, after
+/// [`METRIC_FROM`] (`whole = false`) or over the whole run; `None` when a loop is missing.
+pub fn ordering_holds(loops: &[LoopResult], c: Condition, load: f64, whole: bool) -> Option<bool> {
+    let maxima: Option<Vec<f64>> = paper_ordering(load)
+        .iter()
+        .map(|n| find(loops, c, load, n).map(|r| if whole { r.max_all } else { r.max }))
+        .collect();
+    maxima.map(|m| m.windows(2).all(|w| w[0] < w[1]))
+}
+
+/// One line per condition: which of the paper's orderings hold in our main table.
+pub fn orderings(loops: &[LoopResult]) -> Vec<String> {
+    let word = |h: Option<bool>| match h {
+        Some(true) => "holds",
+        Some(false) => "fails",
+        None => "-",
+    };
+    MAIN.conditions
+        .iter()
+        .map(|&c| {
+            let parts: Vec<String> = LOADS
+                .iter()
+                .map(|&load| {
+                    format!(
+                        "{load} kg {}: {} after {METRIC_FROM} s, {} from t = 0",
+                        paper_ordering(load).join(" < "),
+                        word(ordering_holds(loops, c, load, false)),
+                        word(ordering_holds(loops, c, load, true))
+                    )
+                })
+                .collect();
+            format!("{} {}: {}", c.letter(), c.description(), parts.join("; "))
+        })
+        .collect()
+}
+
+/// The paper's reported maximum error [mm] of a column at `load`, for the main table's columns.
+fn paper_max(name: &str, load: f64) -> Option<f64> {
+    let k = CONTROLLERS.iter().position(|(n, _)| *n == name)?;
+    PAPER_MAX_MM
+        .iter()
+        .find(|(l, _)| *l == load)
+        .and_then(|(_, m)| m[k])
+}
+
+/// The tables in the style of the paper, section by section: max and RMS error in mm after
+/// 0.5 s and over the whole run, with the paper's own figures and orderings beside the main one.
 pub fn table(loops: &[LoopResult]) -> String {
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "Tracking error |y_ref - y| in mm (max / RMS after {METRIC_FROM} s, {STOP} s at h = {STEP:e} s)"
-    );
-    let _ = write!(s, "{:<33}{:>7}", "condition", "load");
-    for (name, _) in CONTROLLERS {
-        let _ = write!(s, " | {:>7} {:>7}", format!("{name} max"), "RMS");
-    }
-    let _ = writeln!(s);
-    let _ = writeln!(s, "{}", "-".repeat(40 + CONTROLLERS.len() * 18));
-    for c in Condition::ALL {
-        for load in LOADS {
+    for section in SECTIONS {
+        let _ = writeln!(s, "{}", section.title);
+        let _ = writeln!(
+            s,
+            "Tracking error |y_ref - y| in mm: max / RMS after {METRIC_FROM} s, then from t = 0 \
+             ({STOP} s at h = {STEP:e} s)"
+        );
+        let _ = write!(s, "{:<33}{:>7}", "condition", "load");
+        for column in section.columns {
             let _ = write!(
                 s,
-                "{:<33}{:>7}",
-                format!("{} {}", c.letter(), c.description()),
-                format!("{load} kg")
+                " | {:>13} {:>6} {:>6} {:>6}",
+                column.name, "RMS", "max0", "RMS0"
             );
-            for (name, _) in CONTROLLERS {
-                match find(loops, c, load, name) {
-                    Some(r) => {
-                        let _ = write!(s, " | {:>7.3} {:>7.3}", r.max * 1e3, r.rms * 1e3);
-                    }
-                    None => {
-                        let _ = write!(s, " | {:>7} {:>7}", "-", "-");
+        }
+        let _ = writeln!(s);
+        let _ = writeln!(s, "{}", "-".repeat(40 + section.columns.len() * 37));
+        for &c in section.conditions {
+            for load in LOADS {
+                let _ = write!(
+                    s,
+                    "{:<33}{:>7}",
+                    format!("{} {}", c.letter(), c.description()),
+                    format!("{load} kg")
+                );
+                for column in section.columns {
+                    match find(loops, c, load, column.name) {
+                        Some(r) => {
+                            let [a, b, d, e] = metrics_mm(r);
+                            let _ = write!(s, " | {a:>13.3} {b:>6.3} {d:>6.3} {e:>6.3}");
+                        }
+                        None => {
+                            let _ = write!(s, " | {:>13} {:>6} {:>6} {:>6}", "-", "-", "-", "-");
+                        }
                     }
                 }
+                let _ = writeln!(s);
             }
-            let _ = writeln!(s);
         }
+        if section.title == MAIN.title {
+            for load in LOADS {
+                let _ = write!(
+                    s,
+                    "{:<33}{:>7}",
+                    "paper's experiment (max)",
+                    format!("{load} kg")
+                );
+                for column in section.columns {
+                    let shown =
+                        paper_max(column.name, load).map_or("-".to_owned(), |m| format!("{m:.2}"));
+                    let _ = write!(s, " | {shown:>13} {:>6} {:>6} {:>6}", "", "", "");
+                }
+                let _ = writeln!(s);
+            }
+            let _ = writeln!(
+                s,
+                "The paper's orderings of the maximum error in our loops:"
+            );
+            for line in orderings(loops) {
+                let _ = writeln!(s, "  {line}");
+            }
+        }
+        let _ = writeln!(s);
     }
     s
 }
 
-/// The same table as Markdown, for the README.
+/// The same tables as Markdown, for `results/compare.md`.
 pub fn markdown(loops: &[LoopResult]) -> String {
     let mut s = String::new();
-    let _ = write!(s, "| condition | load |");
-    for (name, _) in CONTROLLERS {
-        let _ = write!(s, " {name} max | {name} RMS |");
-    }
-    let _ = writeln!(s);
-    let _ = writeln!(s, "|---|---|{}", "---:|".repeat(2 * CONTROLLERS.len()));
-    for c in Condition::ALL {
-        for load in LOADS {
-            let _ = write!(s, "| {} {} | {load} kg |", c.letter(), c.description());
-            for (name, _) in CONTROLLERS {
-                match find(loops, c, load, name) {
-                    Some(r) => {
-                        let _ = write!(s, " {:.3} | {:.3} |", r.max * 1e3, r.rms * 1e3);
-                    }
-                    None => {
-                        let _ = write!(s, " - | - |");
+    let _ = writeln!(
+        s,
+        "Tracking error |y_ref - y| of the plant in mm, {STOP} s at h = {STEP:e} s: max and RMS \
+         after {METRIC_FROM} s, and over the whole run (t >= 0). Written by `pamsim compare`.\n"
+    );
+    for section in SECTIONS {
+        let _ = writeln!(s, "### {}\n", section.title);
+        let _ = write!(s, "| condition | load |");
+        for column in section.columns {
+            let n = column.name;
+            let _ = write!(s, " {n} max | {n} RMS | {n} max t>=0 | {n} RMS t>=0 |");
+        }
+        let _ = writeln!(s);
+        let _ = writeln!(s, "|---|---|{}", "---:|".repeat(4 * section.columns.len()));
+        for &c in section.conditions {
+            for load in LOADS {
+                let _ = write!(s, "| {} {} | {load} kg |", c.letter(), c.description());
+                for column in section.columns {
+                    match find(loops, c, load, column.name) {
+                        Some(r) => {
+                            let [a, b, d, e] = metrics_mm(r);
+                            let _ = write!(s, " {a:.3} | {b:.3} | {d:.3} | {e:.3} |");
+                        }
+                        None => {
+                            let _ = write!(s, " - | - | - | - |");
+                        }
                     }
                 }
+                let _ = writeln!(s);
             }
-            let _ = writeln!(s);
         }
+        if section.title == MAIN.title {
+            let _ = writeln!(
+                s,
+                "\nThe maximum errors the paper reports from its experiment, in mm:\n"
+            );
+            let _ = write!(s, "| load |");
+            for (name, _) in CONTROLLERS {
+                let _ = write!(s, " {name} max |");
+            }
+            let _ = writeln!(s, "\n|---|{}", "---:|".repeat(CONTROLLERS.len()));
+            for load in LOADS {
+                let _ = write!(s, "| {load} kg |");
+                for (name, _) in CONTROLLERS {
+                    let shown = paper_max(name, load).map_or("-".to_owned(), |m| format!("{m:.2}"));
+                    let _ = write!(s, " {shown} |");
+                }
+                let _ = writeln!(s);
+            }
+            let _ = writeln!(
+                s,
+                "\nThe paper's orderings of the maximum error in our loops:\n"
+            );
+            for line in orderings(loops) {
+                let _ = writeln!(s, "- {line}");
+            }
+        }
+        let _ = writeln!(s);
     }
     s
 }

@@ -46,10 +46,13 @@ Examples:
 const COMPARE_EXAMPLES: &str = "\
 Runs PID, TS and NDOTS at loads 0 and 2.5 kg under conditions a (plant = model: the controller
 is told the load), b (plant coefficients off: F0 x1.15, F1 x0.90, K and B x1.15; the controller
-keeps the nominal model and is not told the load) and c (b plus a 30 ms pressure lag and
-0..700 kPa): 18 closed loops of 20 s at h = 1e-4 s, in parallel on all cores. Prints max and
-RMS of |y_ref - y| after 0.5 s in mm and writes results/tracking_{a,b,c} and
-results/error_{a,b,c} (.png and .svg) plus results/compare.md.
+keeps the nominal model and is not told the load), c (b plus a 30 ms pressure lag and
+0..700 kPa) and d (c with the controller's y and v from PamSensor), beside the paper's reported
+maximum errors and orderings; then the paper's design (printed gains, Theorem 1) in a-c and the
+three schedulings of the subsystem switch in b-d: 84 closed loops of 20 s at h = 1e-4 s, in
+parallel on all cores. Prints max and RMS of |y_ref - y| in mm after 0.5 s and from t = 0 and
+writes results/tracking_{a,b,c,d} and results/error_{a,b,c,d} (.png and .svg) plus
+results/compare.md.
 
 Examples:
   pamsim compare
@@ -501,7 +504,8 @@ fn run_compare(
     let comparison = compare::run(&dir, jobs, &mut progress)?;
     say!("{}", compare::table(&comparison.loops));
     say!(
-        "18 closed loops of {} steps in {:.2} s on {} thread(s)",
+        "{} closed loops of {} steps in {:.2} s on {} thread(s)",
+        comparison.loops.len(),
         (compare::STOP / compare::STEP).round(),
         comparison.elapsed.as_secs_f64(),
         comparison.jobs

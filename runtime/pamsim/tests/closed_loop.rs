@@ -208,26 +208,42 @@ fn compare_prints_the_table_and_draws_the_figures() {
         out_dir.path().as_os_str(),
     ]);
     assert_eq!(out.code, 0, "stderr: {}", out.stderr);
+    let sections = pamsim::compare::SECTIONS;
+    let loops: usize = sections
+        .iter()
+        .map(|s| s.conditions.len() * s.columns.len() * 2)
+        .sum();
     assert!(
-        out.stderr.contains("18/18 closed loops"),
+        out.stderr
+            .contains(&format!("{loops}/{loops} closed loops")),
         "progress shown: {}",
         out.stderr
     );
     let rows: Vec<&str> = out.stdout.lines().filter(|l| l.contains(" kg |")).collect();
+    let table_rows: usize = sections.iter().map(|s| s.conditions.len() * 2).sum();
     assert_eq!(
         rows.len(),
-        6,
-        "conditions a, b, c x loads 0, 2.5 kg:\n{}",
+        table_rows + 2,
+        "each section's conditions x loads 0, 2.5 kg, and the paper's two rows:\n{}",
         out.stdout
     );
-    for stem in [
-        "tracking_a",
-        "tracking_b",
-        "tracking_c",
-        "error_a",
-        "error_b",
-        "error_c",
-    ] {
+    let main: Vec<char> = rows[..8].iter().filter_map(|r| r.chars().next()).collect();
+    assert_eq!(
+        main,
+        ['a', 'a', 'b', 'b', 'c', 'c', 'd', 'd'],
+        "{}",
+        out.stdout
+    );
+    assert!(rows[8].starts_with("paper's experiment") && rows[8].contains("0.74"));
+    assert!(
+        out.stdout.contains("0 kg NDOTS < PID < TS: "),
+        "{}",
+        out.stdout
+    );
+    for stem in ["a", "b", "c", "d"]
+        .iter()
+        .flat_map(|c| [format!("tracking_{c}"), format!("error_{c}")])
+    {
         let png = std::fs::read(out_dir.path().join(format!("{stem}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{stem}.png is a PNG");
         let svg = std::fs::read_to_string(out_dir.path().join(format!("{stem}.svg"))).unwrap();
@@ -258,7 +274,7 @@ fn compare_prints_the_table_and_draws_the_figures() {
         .split_whitespace()
         .collect();
     assert_eq!(
-        ndots,
+        ndots[..2],
         [format!("{:.3}", max * 1e3), format!("{:.3}", rms * 1e3)]
     );
 }

@@ -182,7 +182,7 @@ fn each_condition_variant_runs_the_loop_of_pamsim_compare() {
     let plant = Fmu::load(fmus_dir.join("PamPlant.fmu")).unwrap();
     let controller = Fmu::load(fmus_dir.join("NdotsController.fmu")).unwrap();
     let mut variants = 0;
-    for condition in Condition::ALL {
+    for condition in Condition::PLANT {
         for load in compare::LOADS {
             let variant = PathBuf::from(format!(
                 "{}#condition_{}_{load}kg.ssd",
