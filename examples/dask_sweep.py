@@ -6,8 +6,9 @@ parameter values of every (sample, controller) closed loop, which this script re
 sides run the SAME values without a second random generator to keep in step (relative draws
 arrive already multiplied by their nominal). Without ``--draws`` the script runs that command
 itself. Each Dask task is one closed loop; the results CSV has pamsim's columns
-(``sample,controller,<parameters>,max_error,rms_error,command_tv,command_tv_rate,
-command_tv_peak,chattered,failed,message``) and equals pamsim's for the same draws (the test
+(``sample,controller,rejections,<parameters>,max_error,rms_error,command_tv,command_tv_rate,
+command_tv_peak,chattered,failed,message``; ``rejections`` is pamsim's count of the sample's rejected
+draws, carried over from the draws table) and equals pamsim's for the same draws (the test
 suite checks it to 1e-12 m).
 
 Every worker loads the FMUs once (a worker plugin ships the archives to it, so workers need no
@@ -152,12 +153,13 @@ def read_draws(path: pathlib.Path, sweep: Mapping[str, Any]) -> list[dict[str, A
     with open(path, newline="") as f:
         reader = csv.reader(f)
         header = next(reader)
-        names = header[2:]
-        if names != list(sweep["parameters"]):
-            raise ValueError(f"{path}: columns {names} are not the sweep's {sweep['parameters']}")
+        names = header[3:]
+        if header[:3] != ["sample", "controller", "rejections"] or names != list(sweep["parameters"]):
+            raise ValueError(f"{path}: columns {header} are not sample, controller, rejections and "
+                             f"the sweep's {sweep['parameters']}")
         return [
-            {"sample": int(row[0]), "controller": row[1],
-             "fmu": sweep["controllers"][row[1]], "values": dict(zip(names, row[2:]))}
+            {"sample": int(row[0]), "controller": row[1], "rejections": int(row[2]),
+             "fmu": sweep["controllers"][row[1]], "values": dict(zip(names, row[3:]))}
             for row in reader
         ]
 
@@ -472,7 +474,7 @@ def run_plan(plan: Mapping[str, Any], loop: Mapping[str, Any]) -> dict[str, Any]
     result = plugin.runner(loop, plan["fmu"]).run(plan["values"])
     plugin.count("loops")
     return {"sample": plan["sample"], "controller": plan["controller"],
-            "values": plan["values"], **result}
+            "rejections": plan["rejections"], "values": plan["values"], **result}
 
 
 def worker_counters(dask_worker) -> dict[str, int]:
@@ -511,11 +513,12 @@ def write_rows(path: pathlib.Path, parameters: Iterable[str], rows: list[dict[st
     parameters = list(parameters)
     with open(path, "w", newline="") as f:
         out = csv.writer(f, lineterminator="\n")
-        out.writerow(["sample", "controller", *parameters, *RESULT_COLUMNS])
+        out.writerow(["sample", "controller", "rejections", *parameters, *RESULT_COLUMNS])
         for r in rows:
             metrics = (["", "", "", "", "", 0] if r["failed"] else
                        [repr(r[k]) for k in RESULT_COLUMNS[:5]] + [r["chattered"]])
-            out.writerow([r["sample"], r["controller"], *(r["values"][p] for p in parameters),
+            out.writerow([r["sample"], r["controller"], r["rejections"],
+                          *(r["values"][p] for p in parameters),
                           *metrics, r["failed"], r["message"]])
 
 

@@ -124,16 +124,23 @@ Sweep file format (TOML; relative paths are taken from the sweep file's folder):
   chatter_tv_rate = 1e6             # Pa/s: a peak TV rate above this counts as chattered
   chatter_window = 0.1              # s: windows of the peak TV rate (default)
   stop = 20.0                       # s, overrides the scenario's stop (optional)
+  invalid = \"redraw\"                # a draw an FMU refuses: \"fail\" (default) or drawn again
+  max_redraws = 1000                # invalid draws in a row before the sweep gives up (default)
   [parameters]                      # \"component.variable\" = distribution
   \"plant.load\" = { uniform = [0.0, 5.0] }
   \"plant.F0\" = { uniform = [0.8, 1.2], relative = true }   # nominal x U(0.8, 1.2)
-  \"plant.K10\" = { normal = [1.0, 0.1], relative = true }   # nominal x N(1, 0.1)
+  \"plant.K10\" = { normal = [1.0, 0.1], relative = true, group = \"K\" }   # one draw for
+  \"plant.K20\" = { normal = [1.0, 0.1], relative = true, group = \"K\" }   # the group K
   \"plant.damping_rule\" = { list = [0, 1] }
 
-Writes one CSV row per sample and controller (drawn values, max and RMS error [m], the
-command's total variation [Pa], its mean and peak rate [Pa/s] over the metric's window,
-chattered, failed, message), prints the summary per controller (median, 95th percentile, worst;
-failures), and writes <out-dir>/sweep_summary.md, <out-dir>/sweep_max_error and
+With invalid = \"redraw\" each draw is first tried on the components with drawn parameters other
+than the swapped controller (each alone, initialised and stepped once) and drawn again while one
+refuses it; the rejected draws are counted per sample.
+
+Writes one CSV row per sample and controller (the sample's rejected draws, drawn values, max and
+RMS error [m], the command's total variation [Pa], its mean and peak rate [Pa/s] over the
+metric's window, chattered, failed, message), prints the summary per controller (rejected draws,
+failures; median, 95th percentile, worst), and writes <out-dir>/sweep_summary.md, <out-dir>/sweep_max_error and
 <out-dir>/sweep_error_<x> (.png, .svg). A failed run is recorded with its message and the sweep
 goes on; `pamsim --log off sweep ...` keeps the FMUs' own messages off the terminal.
 

@@ -292,6 +292,7 @@ fn row(controller: &str, max_mm: f64, chattered: bool) -> Row {
         sample: 0,
         controller: controller.to_owned(),
         values: Vec::new(),
+        rejections: 0,
         outcome: Ok(Metrics {
             max_error: max_mm * 1e-3,
             rms_error: max_mm * 0.5e-3,
@@ -373,6 +374,17 @@ fn a_bad_sweep_file_is_refused_before_anything_runs() {
         (
             "samples = 2\nseed = 1\n[parameters]\n\"motor.load\" = { uniform = [0.0, 1.0] }\n",
             "no component named 'motor'",
+        ),
+        (
+            "samples = 2\nseed = 1\n[parameters]\n\
+             \"plant.K10\" = { uniform = [0.8, 1.2], relative = true, group = \"K\" }\n\
+             \"plant.K20\" = { uniform = [0.9, 1.1], relative = true, group = \"K\" }\n",
+            "group \"K\" shares one draw",
+        ),
+        (
+            "samples = 2\nseed = 1\ninvalid = \"retry\"\n[parameters]\n\
+             \"plant.load\" = { uniform = [0.0, 1.0] }\n",
+            "invalid",
         ),
     ] {
         let path = sweep_file(dir.path(), body);
@@ -477,5 +489,150 @@ fn run_reusing_keeps_the_instances_of_a_completed_run_and_frees_those_of_a_faile
     assert_eq!(
         after.metrics, first.metrics,
         "fresh instances after a failure"
+    );
+}
+
+#[test]
+fn grouped_parameters_share_one_draw_and_the_others_keep_their_stream() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = r#"
+samples = 5
+seed = 3
+[parameters]
+"plant.F0" = { uniform = [0.8, 1.2], relative = true }
+"plant.K10" = { uniform = [0.8, 1.2], relative = true, group = "K" }
+"plant.K11" = { uniform = [0.8, 1.2], relative = true, group = "K" }
+"plant.K20" = { uniform = [0.8, 1.2], relative = true, group = "K" }
+"plant.load" = { uniform = [0.0, 5.0] }
+"#;
+    let sweep = Sweep::from_file(&sweep_file(dir.path(), body)).unwrap();
+    let draws = sweep.draws().unwrap();
+    for d in &draws {
+        assert_eq!(d[1], d[2], "K10 and K11 share the draw");
+        assert_eq!(d[1], d[3], "K10 and K20 share the draw");
+    }
+    let fmus = sweep.load_fmus().unwrap();
+    let plant = &fmus
+        .iter()
+        .find(|(p, _)| p.ends_with("PamPlant.fmu"))
+        .unwrap()
+        .1;
+    let start = |name: &str| -> f64 {
+        plant
+            .variable(name)
+            .unwrap()
+            .start
+            .as_deref()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    for plan in sweep.plans(&fmus).unwrap() {
+        // Each K is its plant start value (Table I) times the group's one factor.
+        let f = float(&draws[plan.sample][1]);
+        let got: Vec<f64> = plan.values[1..4].iter().map(float).collect();
+        let want: Vec<f64> = ["K10", "K11", "K20"].iter().map(|n| start(n) * f).collect();
+        assert_eq!(got, want, "sample {}", plan.sample);
+    }
+    // A group draws once per sample: the two ungrouped parameters take the 2nd and 3rd numbers
+    // of the stream of each sample, as the same file without K11 and K20 would give them.
+    let ungrouped = Sweep::from_file(&sweep_file(
+        dir.path(),
+        &body
+            .replace(
+                "\"plant.K11\" = { uniform = [0.8, 1.2], relative = true, group = \"K\" }\n",
+                "",
+            )
+            .replace(
+                "\"plant.K20\" = { uniform = [0.8, 1.2], relative = true, group = \"K\" }\n",
+                "",
+            ),
+    ))
+    .unwrap();
+    let fewer = ungrouped.draws().unwrap();
+    for (d, e) in draws.iter().zip(&fewer) {
+        assert_eq!([&d[0], &d[1], &d[4]], [&e[0], &e[1], &e[2]]);
+    }
+}
+
+/// A loop sweep whose load is -1 kg (refused by the plant) in a third of the draws.
+const INVALID_LOADS: &str = r#"
+samples = 6
+seed = 5
+invalid = "redraw"
+[parameters]
+"plant.F0" = { uniform = [0.8, 1.2], relative = true }
+"plant.load" = { list = [0.0, 2.5, -1.0] }
+"#;
+
+#[test]
+fn redrawing_never_keeps_an_invalid_plant_and_counts_the_rejections() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = Sweep::from_file(&sweep_file(dir.path(), INVALID_LOADS)).unwrap();
+    let fmus = sweep.load_fmus().unwrap();
+    let plans = sweep.plans(&fmus).unwrap();
+    // The expected plans from the raw stream (the same generator, no rejection): each sample
+    // takes the next draw with a load >= 0 and counts the negative ones it skipped.
+    let mut raw = sweep.clone();
+    raw.samples = 60;
+    let stream = raw.draws().unwrap();
+    let mut next = stream.iter();
+    let mut expected = Vec::new();
+    for _ in 0..sweep.samples {
+        let mut skipped = 0;
+        let accepted = loop {
+            let d = next.next().expect("enough raw draws");
+            if float(&d[1]) >= 0.0 {
+                break d;
+            }
+            skipped += 1;
+        };
+        expected.push((float(&accepted[1]), skipped));
+    }
+    let got: Vec<(f64, usize)> = plans
+        .iter()
+        .step_by(2)
+        .map(|p| (float(&p.values[1]), p.rejections))
+        .collect();
+    assert_eq!(got, expected);
+    let rejected: usize = expected.iter().map(|e| e.1).sum();
+    assert!(rejected > 0, "seed 5 draws a negative load: {expected:?}");
+
+    let one = run(&sweep, 1);
+    let two = run(&sweep, 2);
+    let names = sweep.parameter_names();
+    assert_eq!(sweep::rows_csv(&names, &one), sweep::rows_csv(&names, &two));
+    assert!(one.iter().all(|r| r.outcome.is_ok()), "no failed sample");
+    let summary = sweep::summarize(&sweep.controller_names(), &one);
+    assert!(
+        summary
+            .iter()
+            .all(|s| s.rejections == rejected && s.failed == 0)
+    );
+    assert!(sweep::markdown(&summary).contains(&format!("| {rejected} | 0 |")));
+
+    // The same file recording invalid draws as failed: the raw stream's first six draws.
+    let mut failing = sweep.clone();
+    failing.invalid = sweep::Invalid::Fail;
+    let rows = run(&failing, 2);
+    let negative = stream[..6].iter().filter(|d| float(&d[1]) < 0.0).count();
+    assert_eq!(
+        rows.iter().filter(|r| r.outcome.is_err()).count(),
+        2 * negative
+    );
+    assert!(rows.iter().all(|r| r.rejections == 0));
+}
+
+#[test]
+fn redrawing_gives_up_after_max_redraws_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = "samples = 2\nseed = 1\ninvalid = \"redraw\"\nmax_redraws = 5\n[parameters]\n\
+                \"plant.load\" = { list = [-1.0] }\n";
+    let sweep = Sweep::from_file(&sweep_file(dir.path(), body)).unwrap();
+    let fmus = sweep.load_fmus().unwrap();
+    let err = sweep.plans(&fmus).unwrap_err().to_string();
+    assert!(
+        err.contains("5 draws in a row were invalid") && err.contains("load"),
+        "{err}"
     );
 }

@@ -16,11 +16,14 @@
 //! stop = 20.0                    # s, overrides the scenario's stop time (optional)
 //! x_axis = "plant.load"          # abscissa of the scatter figure (default: plant.load if
 //!                                # drawn, else the first drawn parameter)
+//! invalid = "redraw"             # a draw the FMUs refuse: "fail" (default) or "redraw"
+//! max_redraws = 1000             # under "redraw", invalid draws in a row before giving up
 //!
 //! [parameters]                   # "component.variable" = distribution
 //! "plant.load" = { uniform = [0.0, 5.0] }            # kg, uniform on [low, high]
 //! "plant.F0" = { uniform = [0.8, 1.2], relative = true }   # nominal x U(0.8, 1.2)
-//! "plant.K10" = { normal = [1.0, 0.1], relative = true }   # nominal x N(1, 0.1)
+//! "plant.K10" = { normal = [1.0, 0.1], relative = true, group = "K" }  # one draw for group K
+//! "plant.K20" = { normal = [1.0, 0.1], relative = true, group = "K" }
 //! "plant.damping_rule" = { list = [0, 1] }            # one of the values, equally likely
 //! ```
 //!
@@ -31,6 +34,20 @@
 //! so the draws depend on the seed and the Cargo.lock versions only, never on the threads. Every
 //! controller runs the same draws (common random numbers), so controllers compare sample by
 //! sample. A drawn parameter of the swapped component must exist in every controller.
+//!
+//! **Groups.** Parameters with the same `group` share one draw per sample, drawn at the group's
+//! first member in name order (the others draw nothing from the generator), so for example all
+//! spring coefficients scale by one factor. Members must have the same distribution and
+//! `relative`.
+//!
+//! **Invalid draws.** With `invalid = "fail"` (the default) a draw that an FMU refuses runs like
+//! any other and its rows are recorded as failed with the FMU's message. With `invalid =
+//! "redraw"` each sample's draw is first tried on the components with drawn parameters other
+//! than the swapped controller ([`Sweep::accepts`]: each alone, initialised and stepped once),
+//! and drawn again while one refuses it (rejection sampling: the accepted draws follow the file's
+//! distributions restricted to the valid plants). The rows and the summary count the rejected
+//! draws per sample (`rejections`); the draws stay sequential in sample order, so they never
+//! depend on the threads.
 //!
 //! # What a row holds
 //!
@@ -50,7 +67,8 @@
 //! 1.88 MPa/s, with 0.18 1.39 and 1.40 MPa/s. The default threshold, 1 MPa/s, lies between.
 //!
 //! A sample whose run fails (an FMU returns fmi2Error, a parameter is refused) is recorded as
-//! failed with the error message and the sweep goes on. Workers own their FMU instances and
+//! failed with the error message and the sweep goes on; the swapped controller's failures are
+//! always recorded so, since they are the controller's result. Workers own their FMU instances and
 //! reuse them from sample to sample with `fmi2Reset` ([`fmi_cosim::master::System::run_reusing`]).
 
 //!
@@ -69,7 +87,8 @@ pub mod tables;
 pub use figures::figures;
 pub use run::{Metrics, Outcome, Row};
 pub use schema::{
-    DEFAULT_CHATTER_TV_RATE, DEFAULT_CHATTER_WINDOW, Distribution, Parameter, Plan, Sweep,
+    DEFAULT_CHATTER_TV_RATE, DEFAULT_CHATTER_WINDOW, DEFAULT_MAX_REDRAWS, Distribution, Invalid,
+    Parameter, Plan, Sweep,
 };
 pub use tables::{
     HIGH_QUANTILE, Stats, Summary, draws_csv, markdown, quantile, rows_csv, summarize, table,

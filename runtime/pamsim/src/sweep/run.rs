@@ -38,6 +38,8 @@ pub struct Row {
     pub controller: String,
     /// Applied parameter values.
     pub values: Vec<Value>,
+    /// Draws of the sample rejected before these values ([`Plan::rejections`]).
+    pub rejections: usize,
     /// Metrics, or the error message of a failed run.
     pub outcome: Result<Metrics, String>,
 }
@@ -123,6 +125,7 @@ impl Sweep {
                         sample: plan.sample,
                         controller: names[plan.controller].clone(),
                         values: plan.values.clone(),
+                        rejections: plan.rejections,
                         outcome,
                     },
                 ));

@@ -10,7 +10,8 @@ use serde::Deserialize;
 
 use fmi_cosim::error::{Error, ScenarioProblem};
 use fmi_cosim::loader::{Fmu, VarType};
-use fmi_cosim::master::FmuSource;
+use fmi_cosim::master::{FmuSource, System};
+use fmi_cosim::record::NoRecorder;
 use fmi_cosim::scenario::{Scenario, Value, split_reference};
 
 /// Default chatter threshold on the command's total variation rate [Pa/s] (see the module
@@ -19,6 +20,21 @@ pub const DEFAULT_CHATTER_TV_RATE: f64 = 1e6;
 
 /// Default length of the windows over which the command's TV rate is judged [s].
 pub const DEFAULT_CHATTER_WINDOW: f64 = 0.1;
+
+/// Default limit on consecutive invalid draws of one sample under [`Invalid::Redraw`].
+pub const DEFAULT_MAX_REDRAWS: usize = 1000;
+
+/// What a sample whose draw the FMUs refuse becomes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Invalid {
+    /// Its runs are recorded as failed, with the FMU's message (the default).
+    #[default]
+    Fail,
+    /// It is drawn again until the FMUs accept it (rejection sampling); the rejected draws are
+    /// counted per sample.
+    Redraw,
+}
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -40,7 +56,15 @@ struct SweepToml {
     stop: Option<f64>,
     x_axis: Option<String>,
     #[serde(default)]
+    invalid: Invalid,
+    #[serde(default = "default_max_redraws")]
+    max_redraws: usize,
+    #[serde(default)]
     parameters: BTreeMap<String, DistributionToml>,
+}
+
+fn default_max_redraws() -> usize {
+    DEFAULT_MAX_REDRAWS
 }
 
 fn default_controller() -> String {
@@ -67,6 +91,7 @@ struct DistributionToml {
     list: Option<Vec<Value>>,
     #[serde(default)]
     relative: bool,
+    group: Option<String>,
 }
 
 /// How one parameter is drawn.
@@ -99,6 +124,8 @@ pub struct Parameter {
     pub distribution: Distribution,
     /// The draw multiplies the nominal value.
     pub relative: bool,
+    /// Parameters of one group share one draw per sample.
+    pub group: Option<String>,
 }
 
 /// A parsed sweep file.
@@ -128,6 +155,10 @@ pub struct Sweep {
     pub x_axis: Option<String>,
     /// Drawn parameters, sorted by name.
     pub parameters: Vec<Parameter>,
+    /// What a draw the FMUs refuse becomes.
+    pub invalid: Invalid,
+    /// Under [`Invalid::Redraw`], the most invalid draws in a row before the sweep gives up.
+    pub max_redraws: usize,
 }
 
 /// One closed loop to run: a sample's draws applied for one controller.
@@ -139,6 +170,8 @@ pub struct Plan {
     pub controller: usize,
     /// Applied parameter values, in [`Sweep::parameters`] order.
     pub values: Vec<Value>,
+    /// Draws of this sample rejected before these values (always 0 under [`Invalid::Fail`]).
+    pub rejections: usize,
 }
 
 impl Sweep {
@@ -184,6 +217,7 @@ impl Sweep {
         for (name, d) in file.parameters {
             parameters.push(parameter(name, d, &scenario).map_err(bad)?);
         }
+        check_groups(&parameters).map_err(bad)?;
         let x_axis =
             x_axis(file.x_axis, &parameters).map_err(|m| bad(ScenarioProblem::Syntax(m)))?;
         Ok(Sweep {
@@ -199,6 +233,8 @@ impl Sweep {
             chatter_window: file.chatter_window,
             x_axis,
             parameters,
+            invalid: file.invalid,
+            max_redraws: file.max_redraws,
         })
     }
 
@@ -231,50 +267,11 @@ impl Sweep {
         Ok(fmus)
     }
 
-    /// Raw draws, `samples x parameters`: values, or factors of `relative` parameters.
+    /// Raw draws, `samples x parameters`: values, or factors of `relative` parameters, with no
+    /// draw rejected.
     pub fn draws(&self) -> Result<Vec<Vec<Value>>, Error> {
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        let bad = |name: &str, reason: String| {
-            Error::scenario(
-                &self.path,
-                ScenarioProblem::BadParameter {
-                    reference: name.to_owned(),
-                    reason,
-                },
-            )
-        };
-        enum Sampler {
-            Uniform(Uniform<f64>),
-            Normal(Normal<f64>),
-            List(Uniform<usize>, Vec<Value>),
-        }
-        let mut samplers = Vec::with_capacity(self.parameters.len());
-        for p in &self.parameters {
-            samplers.push(match &p.distribution {
-                Distribution::Uniform { low, high } => Sampler::Uniform(
-                    Uniform::new_inclusive(*low, *high).map_err(|e| bad(&p.name, e.to_string()))?,
-                ),
-                Distribution::Normal { mean, std_dev } => Sampler::Normal(
-                    Normal::new(*mean, *std_dev).map_err(|e| bad(&p.name, e.to_string()))?,
-                ),
-                Distribution::List(values) => Sampler::List(
-                    Uniform::new(0, values.len()).map_err(|e| bad(&p.name, e.to_string()))?,
-                    values.clone(),
-                ),
-            });
-        }
-        Ok((0..self.samples)
-            .map(|_| {
-                samplers
-                    .iter()
-                    .map(|s| match s {
-                        Sampler::Uniform(u) => Value::Float(u.sample(&mut rng)),
-                        Sampler::Normal(n) => Value::Float(n.sample(&mut rng)),
-                        Sampler::List(index, values) => values[index.sample(&mut rng)].clone(),
-                    })
-                    .collect()
-            })
-            .collect())
+        let mut draws = Draws::new(self)?;
+        Ok((0..self.samples).map(|_| draws.next()).collect())
     }
 
     /// The scenario of controller `k`, unchanged otherwise.
@@ -288,8 +285,10 @@ impl Sweep {
 
     /// Every closed loop of the sweep, sample by sample and controllers in file order, with
     /// relative draws turned into values against the nominal of each controller's scenario.
+    /// Under [`Invalid::Redraw`] a draw that a component other than the swapped controller
+    /// refuses ([`Sweep::accepts`]) is drawn again; the plan counts the rejections.
     pub fn plans(&self, fmus: &[(PathBuf, Fmu)]) -> Result<Vec<Plan>, Error> {
-        let draws = self.draws()?;
+        let mut draws = Draws::new(self)?;
         let mut nominal: Vec<Vec<Option<f64>>> = Vec::with_capacity(self.controllers.len());
         for k in 0..self.controllers.len() {
             let s = self.scenario_of(k);
@@ -303,25 +302,81 @@ impl Sweep {
             }
             nominal.push(row);
         }
+        let applied = |draw: &[Value], nominal: &[Option<f64>]| -> Vec<Value> {
+            draw.iter()
+                .zip(nominal)
+                .map(|(v, n)| match (v, n) {
+                    (Value::Float(factor), Some(n)) => Value::Float(n * factor),
+                    (v, _) => v.clone(),
+                })
+                .collect()
+        };
         let mut plans = Vec::with_capacity(self.samples * self.controllers.len());
-        for (sample, draw) in draws.iter().enumerate() {
+        for sample in 0..self.samples {
+            let mut rejections = 0;
+            let draw = loop {
+                let draw = draws.next();
+                if self.invalid == Invalid::Fail {
+                    break draw;
+                }
+                match self.accepts(&applied(&draw, &nominal[0]), fmus) {
+                    Ok(()) => break draw,
+                    Err(e) if rejections + 1 >= self.max_redraws => {
+                        return Err(Error::scenario(
+                            &self.path,
+                            ScenarioProblem::BadParameter {
+                                reference: format!("sample {sample}"),
+                                reason: format!(
+                                    "{} draws in a row were invalid (max_redraws), the last: {e}",
+                                    rejections + 1
+                                ),
+                            },
+                        ));
+                    }
+                    Err(_) => rejections += 1,
+                }
+            };
             for (controller, nominal) in nominal.iter().enumerate() {
-                let values = draw
-                    .iter()
-                    .zip(nominal)
-                    .map(|(v, n)| match (v, n) {
-                        (Value::Float(factor), Some(n)) => Value::Float(n * factor),
-                        (v, _) => v.clone(),
-                    })
-                    .collect();
                 plans.push(Plan {
                     sample,
                     controller,
-                    values,
+                    values: applied(&draw, nominal),
+                    rejections,
                 });
             }
         }
         Ok(plans)
+    }
+
+    /// Whether the components with drawn parameters, except the swapped controller, accept the
+    /// applied `values`: each is instantiated alone with them, its inputs at their start values,
+    /// and initialised and stepped once; an error there (a refused parameter) makes the draw
+    /// invalid.
+    pub fn accepts(&self, values: &[Value], fmus: &[(PathBuf, Fmu)]) -> Result<(), Error> {
+        let mut s = self.scenario.clone();
+        s.components.retain(|c| {
+            c.name != self.controller
+                && self.parameters.iter().any(|p| {
+                    split_reference(&p.name).is_some_and(|(component, _)| component == c.name)
+                })
+        });
+        if s.components.is_empty() {
+            return Ok(());
+        }
+        for (p, value) in self.parameters.iter().zip(values) {
+            if let Some((cname, vname)) = split_reference(&p.name)
+                && let Some(c) = s.components.iter_mut().find(|c| c.name == cname)
+            {
+                c.parameters.insert(vname.to_owned(), value.clone());
+            }
+        }
+        s.connections.clear();
+        s.metrics.clear();
+        s.record = Vec::new();
+        s.stop = s.start + s.step;
+        s.record_every = 1;
+        System::build(&s, &self.path, fmus)?.run(&mut NoRecorder)?;
+        Ok(())
     }
 
     /// The value `name` has without the sweep: set by the scenario, else the FMU's start.
@@ -399,10 +454,105 @@ impl Sweep {
     }
 }
 
+/// The draw generator of a sweep: one stream from `ChaCha8Rng::seed_from_u64(seed)`, sample by
+/// sample, the parameters of a sample in name order, a group drawn once, at its first member.
+struct Draws<'s> {
+    sweep: &'s Sweep,
+    rng: ChaCha8Rng,
+    samplers: Vec<Sampler>,
+}
+
+enum Sampler {
+    Uniform(Uniform<f64>),
+    Normal(Normal<f64>),
+    List(Uniform<usize>, Vec<Value>),
+}
+
+impl<'s> Draws<'s> {
+    fn new(sweep: &'s Sweep) -> Result<Self, Error> {
+        let bad = |name: &str, reason: String| {
+            Error::scenario(
+                &sweep.path,
+                ScenarioProblem::BadParameter {
+                    reference: name.to_owned(),
+                    reason,
+                },
+            )
+        };
+        let mut samplers = Vec::with_capacity(sweep.parameters.len());
+        for p in &sweep.parameters {
+            samplers.push(match &p.distribution {
+                Distribution::Uniform { low, high } => Sampler::Uniform(
+                    Uniform::new_inclusive(*low, *high).map_err(|e| bad(&p.name, e.to_string()))?,
+                ),
+                Distribution::Normal { mean, std_dev } => Sampler::Normal(
+                    Normal::new(*mean, *std_dev).map_err(|e| bad(&p.name, e.to_string()))?,
+                ),
+                Distribution::List(values) => Sampler::List(
+                    Uniform::new(0, values.len()).map_err(|e| bad(&p.name, e.to_string()))?,
+                    values.clone(),
+                ),
+            });
+        }
+        Ok(Draws {
+            sweep,
+            rng: ChaCha8Rng::seed_from_u64(sweep.seed),
+            samplers,
+        })
+    }
+
+    /// The next sample's draw.
+    fn next(&mut self) -> Vec<Value> {
+        let parameters = &self.sweep.parameters;
+        let mut out: Vec<Value> = Vec::with_capacity(parameters.len());
+        for (i, (p, sampler)) in parameters.iter().zip(&self.samplers).enumerate() {
+            let shared = p.group.as_ref().and_then(|g| {
+                parameters[..i]
+                    .iter()
+                    .position(|q| q.group.as_ref() == Some(g))
+            });
+            let value = match shared {
+                Some(first) => out[first].clone(),
+                None => match sampler {
+                    Sampler::Uniform(u) => Value::Float(u.sample(&mut self.rng)),
+                    Sampler::Normal(n) => Value::Float(n.sample(&mut self.rng)),
+                    Sampler::List(index, values) => values[index.sample(&mut self.rng)].clone(),
+                },
+            };
+            out.push(value);
+        }
+        out
+    }
+}
+
+/// The members of a group share one draw, so they must share its distribution.
+fn check_groups(parameters: &[Parameter]) -> Result<(), ScenarioProblem> {
+    for (i, p) in parameters.iter().enumerate() {
+        let Some(group) = &p.group else { continue };
+        if let Some(first) = parameters[..i]
+            .iter()
+            .find(|q| q.group.as_ref() == Some(group))
+            && (first.distribution != p.distribution || first.relative != p.relative)
+        {
+            return Err(ScenarioProblem::BadParameter {
+                reference: p.name.clone(),
+                reason: format!(
+                    "group \"{group}\" shares one draw: give it the distribution and relative of {}",
+                    first.name
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Checks the sweep's own numbers: samples, chatter window and threshold.
 fn check_numbers(file: &SweepToml) -> Result<(), String> {
     if file.samples == 0 {
         return Err("samples must be at least 1".into());
+    }
+    if file.max_redraws == 0 {
+        return Err("max_redraws must be at least 1".into());
     }
     if !(file.chatter_window.is_finite() && file.chatter_window > 0.0) {
         return Err(format!(
@@ -499,6 +649,7 @@ fn parameter(
         name,
         distribution,
         relative: d.relative,
+        group: d.group,
     })
 }
 

@@ -32,6 +32,8 @@ pub struct Summary {
     pub runs: usize,
     /// Failed runs.
     pub failed: usize,
+    /// Rejected draws over the samples of these runs (each sample counted once per controller).
+    pub rejections: usize,
     /// Completed runs that chattered.
     pub chattered: usize,
     /// Max error [m].
@@ -66,16 +68,20 @@ fn write_file(path: &Path, text: &str) -> Result<(), Error> {
     f.write_all(text.as_bytes()).map_err(|e| Error::io(path, e))
 }
 
-/// The drawn parameter table: `sample,controller,<parameters>`, one line per plan.
+/// The drawn parameter table: `sample,controller,rejections,<parameters>`, one line per plan.
 pub fn draws_csv(sweep: &Sweep, plans: &[Plan]) -> String {
     let names = sweep.controller_names();
-    let mut s = String::from("sample,controller");
+    let mut s = String::from("sample,controller,rejections");
     for p in sweep.parameter_names() {
         let _ = write!(s, ",{p}");
     }
     s.push('\n');
     for plan in plans {
-        let _ = write!(s, "{},{}", plan.sample, names[plan.controller]);
+        let _ = write!(
+            s,
+            "{},{},{}",
+            plan.sample, names[plan.controller], plan.rejections
+        );
         for v in &plan.values {
             let _ = write!(s, ",{}", field(v));
         }
@@ -84,11 +90,11 @@ pub fn draws_csv(sweep: &Sweep, plans: &[Plan]) -> String {
     s
 }
 
-/// The result table: `sample,controller,<parameters>,max_error,rms_error,command_tv,
-/// command_tv_rate,command_tv_peak,chattered,failed,message` (SI units; 0/1 flags; a failed row
-/// has empty metrics).
+/// The result table: `sample,controller,rejections,<parameters>,max_error,rms_error,
+/// command_tv,command_tv_rate,command_tv_peak,chattered,failed,message` (SI units; 0/1 flags; a
+/// failed row has empty metrics; `rejections` counts the sample's rejected draws).
 pub fn rows_csv(parameter_names: &[&str], rows: &[Row]) -> String {
-    let mut s = String::from("sample,controller");
+    let mut s = String::from("sample,controller,rejections");
     for p in parameter_names {
         let _ = write!(s, ",{p}");
     }
@@ -96,7 +102,7 @@ pub fn rows_csv(parameter_names: &[&str], rows: &[Row]) -> String {
         ",max_error,rms_error,command_tv,command_tv_rate,command_tv_peak,chattered,failed,message\n",
     );
     for r in rows {
-        let _ = write!(s, "{},{}", r.sample, r.controller);
+        let _ = write!(s, "{},{},{}", r.sample, r.controller, r.rejections);
         for v in &r.values {
             let _ = write!(s, ",{}", field(v));
         }
@@ -171,6 +177,7 @@ pub fn summarize(controllers: &[String], rows: &[Row]) -> Vec<Summary> {
                 controller: name.clone(),
                 runs: mine.len(),
                 failed: mine.len() - done.len(),
+                rejections: mine.iter().map(|r| r.rejections).sum(),
                 chattered: done.iter().filter(|m| m.chattered).count(),
                 max_error: stats(done.iter().map(|m| m.max_error).collect()),
                 rms_error: stats(done.iter().map(|m| m.rms_error).collect()),
@@ -186,14 +193,15 @@ pub fn table(summaries: &[Summary]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<18}{:>6}{:>7}{:>10} | {:>26} | {:>26} | {:>14}",
-        "", "", "", "", "max error [mm]", "RMS error [mm]", "peak TV [MPa/s]"
+        "{:<18}{:>6}{:>9}{:>7}{:>10} | {:>26} | {:>26} | {:>14}",
+        "", "", "", "", "", "max error [mm]", "RMS error [mm]", "peak TV [MPa/s]"
     );
     let _ = writeln!(
         s,
-        "{:<18}{:>6}{:>7}{:>10} | {:>8}{:>9}{:>9} | {:>8}{:>9}{:>9} | {:>8}{:>7}",
+        "{:<18}{:>6}{:>9}{:>7}{:>10} | {:>8}{:>9}{:>9} | {:>8}{:>9}{:>9} | {:>8}{:>7}",
         "controller",
         "runs",
+        "rejected",
         "failed",
         "chattered",
         "median",
@@ -205,14 +213,15 @@ pub fn table(summaries: &[Summary]) -> String {
         "median",
         "worst"
     );
-    let _ = writeln!(s, "{}", "-".repeat(121));
+    let _ = writeln!(s, "{}", "-".repeat(130));
     for m in summaries {
         let e = display_figures(m);
         let _ = writeln!(
             s,
-            "{:<18}{:>6}{:>7}{:>10} | {:>8.3}{:>9.3}{:>9.3} | {:>8.3}{:>9.3}{:>9.3} | {:>8.3}{:>7.3}",
+            "{:<18}{:>6}{:>9}{:>7}{:>10} | {:>8.3}{:>9.3}{:>9.3} | {:>8.3}{:>9.3}{:>9.3} | {:>8.3}{:>7.3}",
             m.controller,
             m.runs,
+            m.rejections,
             m.failed,
             m.chattered,
             e[0],
@@ -246,17 +255,18 @@ fn display_figures(m: &Summary) -> [f64; 8] {
 /// The summary as a Markdown table, for the README.
 pub fn markdown(summaries: &[Summary]) -> String {
     let mut s = String::from(
-        "| controller | runs | failed | chattered | max error median [mm] | p95 | worst | \
-         RMS median [mm] | p95 | worst | peak TV median [MPa/s] | worst |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| controller | runs | rejected draws | failed | chattered | max error median [mm] | p95 | \
+         worst | RMS median [mm] | p95 | worst | peak TV median [MPa/s] | worst |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for m in summaries {
         let e = display_figures(m);
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
             m.controller,
             m.runs,
+            m.rejections,
             m.failed,
             m.chattered,
             e[0],
