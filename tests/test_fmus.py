@@ -1,5 +1,6 @@
-"""Every packed FMU passes fmpy's validation and reads back; the public interface of PamPlant and
-PamReference is as the README names it; PamReference outputs the analytic trajectory."""
+"""Every packed FMU passes fmpy's validation and reads back; the public interface of PamPlant,
+PamReference, PamSensor and the controllers' design parameters is as the README names it;
+PamReference outputs the analytic trajectory."""
 
 from __future__ import annotations
 
@@ -38,6 +39,25 @@ REFERENCE_INTERFACE = {
     "offset": ("parameter", "Real", "m"),
     "amplitude": ("parameter", "Real", "m"),
     "freq": ("parameter", "Real", "Hz"),
+}
+SENSOR_INTERFACE = {
+    "y": ("input", "Real", "m"),
+    "y_meas": ("output", "Real", "m"),
+    "v_est": ("output", "Real", "m/s"),
+    "resolution": ("parameter", "Real", "m"),
+    "noise_sd": ("parameter", "Real", "m"),
+    "seed": ("parameter", "Integer", None),
+    "delay": ("parameter", "Real", "s"),
+    "cutoff": ("parameter", "Real", "Hz"),
+    "order": ("parameter", "Integer", None),
+}
+#: What TsController and NdotsController add for the paper's own design and the scheduling.
+DESIGN_INTERFACE = {
+    "gain_source": ("parameter", "Integer", None),
+    "lmi_problem": ("parameter", "Integer", None),
+    "schedule": ("parameter", "Integer", None),
+    "p": ("input", "Real", "Pa"),
+    **{f"paper_P{i}_eig": ("calculatedParameter", "Real", None) for i in range(1, 5)},
 }
 #: PamReference defaults: the paper's trajectory (eq 51).
 REFERENCE_DEFAULTS = {"offset": 0.0125, "amplitude": 0.0125, "freq": 0.25}
@@ -121,7 +141,10 @@ def test_packed_model_description_equals_the_one_in_git(identifier):
 
 
 @pytest.mark.parametrize("identifier, interface", [("PamPlant", PLANT_INTERFACE),
-                                                   ("PamReference", REFERENCE_INTERFACE)])
+                                                   ("PamReference", REFERENCE_INTERFACE),
+                                                   ("PamSensor", SENSOR_INTERFACE),
+                                                   ("TsController", DESIGN_INTERFACE),
+                                                   ("NdotsController", DESIGN_INTERFACE)])
 def test_public_interface(identifier, interface):
     """Names, causality, type and unit of every variable the README lists (more may exist)."""
     md = read_model_description(str(fmu_file(identifier)))

@@ -288,12 +288,7 @@ pub fn check_vertices(sub: &FuzzySubsystem, h: [f64; 2], p: [[f64; 2]; 2]) -> Ve
     for f in sub.memberships.centres {
         // The closed loop is the same matrix in SI and scaled units (both states share a unit).
         let cl = [[a[0][0], a[0][1]], [a[1][0] - f * h[0], a[1][1] - f * h[1]]];
-        let pa = mul(&p_s, &cl);
-        let lyap = [
-            [2.0 * pa[0][0], pa[0][1] + pa[1][0]],
-            [pa[0][1] + pa[1][0], 2.0 * pa[1][1]],
-        ];
-        max_lyapunov_eigenvalue = max_lyapunov_eigenvalue.max(max_eig_sym(&lyap));
+        max_lyapunov_eigenvalue = max_lyapunov_eigenvalue.max(lyapunov_max_eig(&p_s, &cl));
         min_decay_rate = min_decay_rate.min(-max_real_eig(&cl));
     }
     VertexCheck {
@@ -399,10 +394,79 @@ fn inverse_sym(m: &[[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
 }
 
 /// Largest eigenvalue of a symmetric 2x2 matrix.
-fn max_eig_sym(m: &[[f64; 2]; 2]) -> f64 {
-    let mean = 0.5 * (m[0][0] + m[1][1]);
-    let half_diff = 0.5 * (m[0][0] - m[1][1]);
-    mean + half_diff.hypot(m[0][1])
+/// The largest eigenvalue of `L = C' P + P C` for a symmetric `P`, accurate to the last bit of
+/// the result for the given `P` and `C`: the entries of `L` and its eigenvalue are evaluated in
+/// double-double arithmetic. In f64 they would carry errors of ~1e-16 `|L|`, and where (40) is
+/// nearly tight (the paper's printed P_2 at 1 kg: an eigenvalue 1e8 below `|L|`) that is a
+/// relative error of 1e-8 in the reported eigenvalue.
+fn lyapunov_max_eig(p: &[[f64; 2]; 2], c: &[[f64; 2]; 2]) -> f64 {
+    // (P C)_ij = p_i0 c_0j + p_i1 c_1j; L = P C + (P C)'.
+    let pc = |i: usize, j: usize| Dd::prod(p[i][0], c[0][j]).add(Dd::prod(p[i][1], c[1][j]));
+    let (l00, l11) = (pc(0, 0).scale(2.0), pc(1, 1).scale(2.0));
+    let l01 = pc(0, 1).add(pc(1, 0));
+    let mean = l00.add(l11).scale(0.5);
+    let half_diff = l00.add(l11.scale(-1.0)).scale(0.5);
+    let radius = half_diff.mul(half_diff).add(l01.mul(l01)).sqrt();
+    mean.add(radius).hi
+}
+
+/// An unevaluated sum `hi + lo` with `|lo| <= ulp(hi) / 2` (double-double arithmetic, about 106
+/// bits), built on the exact two-sum and FMA two-product.
+#[derive(Clone, Copy, Debug)]
+struct Dd {
+    hi: f64,
+    lo: f64,
+}
+
+impl Dd {
+    /// `a + b` renormalised, for `|a| >= |b|` or `a = 0` (Dekker's fast two-sum).
+    fn fast(a: f64, b: f64) -> Dd {
+        let hi = a + b;
+        Dd {
+            hi,
+            lo: b - (hi - a),
+        }
+    }
+
+    /// `a b` exactly.
+    fn prod(a: f64, b: f64) -> Dd {
+        let hi = a * b;
+        Dd {
+            hi,
+            lo: a.mul_add(b, -hi),
+        }
+    }
+
+    fn add(self, o: Dd) -> Dd {
+        // Knuth's two-sum of the high parts, then the low parts.
+        let s = self.hi + o.hi;
+        let v = s - self.hi;
+        let e = (self.hi - (s - v)) + (o.hi - v);
+        Dd::fast(s, e + self.lo + o.lo)
+    }
+
+    fn mul(self, o: Dd) -> Dd {
+        let p = Dd::prod(self.hi, o.hi);
+        Dd::fast(p.hi, p.lo + (self.hi * o.lo + self.lo * o.hi))
+    }
+
+    /// Times a power of two (exact).
+    fn scale(self, k: f64) -> Dd {
+        Dd {
+            hi: self.hi * k,
+            lo: self.lo * k,
+        }
+    }
+
+    /// The square root of a non-negative value, by one Newton step on the f64 root.
+    fn sqrt(self) -> Dd {
+        if self.hi <= 0.0 {
+            return Dd { hi: 0.0, lo: 0.0 };
+        }
+        let s = self.hi.sqrt();
+        let square = Dd::prod(s, s);
+        Dd::fast(s, ((self.hi - square.hi) - square.lo + self.lo) / (2.0 * s))
+    }
 }
 
 /// Largest real part of the eigenvalues of a 2x2 matrix; the root of smaller magnitude is
@@ -434,8 +498,22 @@ mod tests {
         // Complex pair -3 +- 4i.
         let m = [[0.0, 1.0], [-25.0, -6.0]];
         assert_eq!(max_real_eig(&m), -3.0);
-        // Symmetric with eigenvalues 1 and 3.
-        assert!((max_eig_sym(&[[2.0, 1.0], [1.0, 2.0]]) - 3.0).abs() < 1e-15);
+        // P = I, C + C' = [[2, 1], [1, 2]]: eigenvalues 1 and 3.
+        let identity = [[1.0, 0.0], [0.0, 1.0]];
+        assert_eq!(
+            lyapunov_max_eig(&identity, &[[1.0, 0.25], [0.75, 1.0]]),
+            3.0
+        );
+        // Nearly singular: L = [[-2, 2 b], [2 b, -2]], b = 1 - 1e-12 (as rounded), has the
+        // eigenvalue 2 (b - 1) = -2e-12, 1e12 below |L|. (tests/test_paper_design.py checks the
+        // accuracy on the printed design against exact rational arithmetic.)
+        let c = [[-1.0, 1.0 - 1e-12], [1.0 - 1e-12, -1.0]];
+        let got = lyapunov_max_eig(&identity, &c);
+        let exact = 2.0 * ((1.0 - 1e-12) - 1.0);
+        assert!(
+            (got - exact).abs() <= 1e-15 * exact.abs(),
+            "{got} vs {exact}"
+        );
     }
 
     #[test]
