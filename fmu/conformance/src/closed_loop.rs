@@ -1,7 +1,7 @@
 //! The co-simulation loop of DESIGN.md ("Co-simulation order"): at each communication point t the
 //! reference and plant outputs go to the controller, its `p_cmd` goes to the plant and is held
 //! over [t, t + h) while every FMU steps. Every loop has a controller: the suites require all
-//! five FMUs (see [`packed_fmus`](crate::packed_fmus)).
+//! six FMUs (see [`packed_fmus`](crate::packed_fmus)).
 
 use crate::description::{Causality, Description};
 use crate::importer::{Fmu, Instance};

@@ -2,7 +2,7 @@
 //! its `modelDescription.xml`, `dlopen` the binary and call the fmi2 functions through C function
 //! pointers, with a C logger that records every message per instance.
 //!
-//! The suites in `tests/` use it to attack the five FMUs of the project in `target/fmu` (run
+//! The suites in `tests/` use it to attack the six FMUs of the project in `target/fmu` (run
 //! `cargo run --release -p fmu-pack` first; a missing FMU, or one packed before the last change
 //! of the FMU sources, fails the suites): API misuse, panic containment, concurrency, lifetime,
 //! random call sequences and determinism. The FMI 3.0 FMUs of `target/fmu3` are loaded through

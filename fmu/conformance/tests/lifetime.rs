@@ -2,7 +2,7 @@
 //! with resident memory flat. A leak of a single small allocation per cycle (a log buffer, a
 //! state, a string) would add at least 16 B x 10 000 = 160 KiB (glibc's smallest chunk is 32 B,
 //! so in fact 320 KiB); the bound is 256 KiB, well above the page-granular noise (measured: +0 KiB
-//! for each of the five FMUs).
+//! for each of the six FMUs).
 
 #![deny(clippy::undocumented_unsafe_blocks)]
 
