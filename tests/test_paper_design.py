@@ -171,3 +171,11 @@ def test_schedule_1_switches_at_the_measured_velocity_reversals():
     seq = subsystems(1, 0.05)
     assert [n for _, n in seq] == [4, 2, 4]
     assert abs(seq[1][0] - 0.05) <= 1.5e-3 and abs(seq[2][0] - 2.05) <= 1.5e-3, seq
+
+
+def test_ndots_refuses_a_c2_at_which_the_euler_observer_diverges():
+    # c2 h = 3 at the default step 1e-4 s: d_tilde(n+1) = (1 - c2 h) d_tilde(n) doubles each step.
+    with pytest.raises(Exception):
+        Controller("NdotsController", c2=3e4)
+    ok = Controller("NdotsController", c2=1.9e4)
+    ok.close()
