@@ -354,6 +354,8 @@ fn pamsim_loops<'f>(
             let plant = BTreeMap::from([("load".to_owned(), Value::Float(0.0))]);
             let mut s = compare::scenario(dir, file, plant, BTreeMap::new());
             s.stop = stop;
+            // The paper's one metric (after 0.5 s), not compare's whole-run one.
+            s.metrics.truncate(1);
             let origin = PathBuf::from(format!("bench {controller}"));
             let full = System::build(&s, &origin, fmus)?;
             // One step, without the metric that starts at 0.5 s.
