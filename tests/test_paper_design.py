@@ -173,6 +173,25 @@ def test_schedule_1_switches_at_the_measured_velocity_reversals():
     assert abs(seq[1][0] - 0.05) <= 1.5e-3 and abs(seq[2][0] - 2.05) <= 1.5e-3, seq
 
 
+def test_schedule_2_takes_the_spring_branch_from_the_input_p():
+    # The damping branch from v_ref, the spring branch from p against p0: 1 or 3 above p0, 2 or 4
+    # at or below it; the start value of p (the holding pressure at y = 0) is below p0.
+    c = Controller("TsController", schedule=2)
+    try:
+        p0 = c.real("p0")
+        vr = c.vr
+        seen = []
+        for v_ref, p in ((1e-3, 1.01 * p0), (1e-3, 0.99 * p0), (-1e-3, 1.01 * p0), (-1e-3, 0.99 * p0)):
+            c.slave.setReal([vr["y_ref"], vr["v_ref"], vr["y"], vr["v"], vr["p"]], [0.01, v_ref, 0.01, 0.0, p])
+            seen.append(c.slave.getInteger([vr["subsystem"]])[0])
+        assert seen == [1, 2, 3, 4]
+        md = read_model_description(str(fmu_file("TsController")))
+        start = next(float(v.start) for v in md.modelVariables if v.name == "p")
+        assert start < p0
+    finally:
+        c.close()
+
+
 def test_ndots_refuses_a_c2_at_which_the_euler_observer_diverges():
     # c2 h = 3 at the default step 1e-4 s: d_tilde(n+1) = (1 - c2 h) d_tilde(n) doubles each step.
     with pytest.raises(Exception):
