@@ -153,7 +153,9 @@ fn fmi3_and_mixed_loops_equal_the_fmi2_loops_bit_for_bit() {
         controller: 2,
     };
     let mut loops = 0;
-    for condition in Condition::ALL {
+    // Conditions a-c: the three components whose version this test mixes (d adds a fourth, the
+    // sensor, which this helper's scenario does not carry).
+    for condition in Condition::PLANT {
         for load in LOADS {
             for (name, file) in CONTROLLERS {
                 let reference = run(&fmus, &loop_scenario(&fmus, condition, load, file, fmi2));
@@ -172,7 +174,7 @@ fn fmi3_and_mixed_loops_equal_the_fmi2_loops_bit_for_bit() {
             }
         }
     }
-    assert_eq!(loops, 3 * 2 * 3 * 3);
+    assert_eq!(loops, Condition::PLANT.len() * LOADS.len() * CONTROLLERS.len() * mixes.len());
     println!("{loops} loops: max difference 0, every value equal bit for bit");
 }
 
