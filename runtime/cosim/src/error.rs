@@ -17,6 +17,14 @@ pub fn shown(path: &Path) -> String {
         .collect()
 }
 
+/// The name of `interface` in messages.
+pub fn interface_name(interface: crate::instance::Interface) -> &'static str {
+    match interface {
+        crate::instance::Interface::CoSimulation => "co-simulation (<CoSimulation>)",
+        crate::instance::Interface::ModelExchange => "Model Exchange (<ModelExchange>)",
+    }
+}
+
 /// Why an `.fmu` (archive or unpacked folder) cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum FmuProblem {
@@ -35,9 +43,14 @@ pub enum FmuProblem {
     /// The model description declares another FMI version.
     #[error("fmiVersion is \"{0}\", not FMI 2.0")]
     NotFmi2(String),
-    /// The model description has no `<CoSimulation>` element.
-    #[error("the FMU has no co-simulation interface (no <CoSimulation> element)")]
+    /// The model description has neither a `<CoSimulation>` nor a `<ModelExchange>` element.
+    #[error(
+        "the FMU has no co-simulation or Model Exchange interface (no <CoSimulation> or <ModelExchange> element)"
+    )]
     NoCoSimulation,
+    /// A scenario asks for an interface the FMU does not declare.
+    #[error("the FMU has no {} interface", interface_name(*.0))]
+    NoInterface(crate::instance::Interface),
     /// No binary for the platform this runtime runs on.
     #[error(
         "no binary for this platform: expected binaries/{platform}/{file}, the FMU has {available}"
@@ -177,6 +190,14 @@ pub enum ScenarioProblem {
     /// Two instances of an FMU that allows one per process.
     #[error("{0} declares canBeInstantiatedOnlyOncePerProcess: it cannot serve two components")]
     OncePerProcess(String),
+    /// An interface or integration setting that does not fit the component's FMU.
+    #[error("component '{component}': {reason}")]
+    Interface {
+        /// The component's name.
+        component: String,
+        /// What does not fit.
+        reason: String,
+    },
     /// Components whose outputs depend on each other's inputs in a cycle.
     #[error("algebraic loop through direct feedthrough: {0}")]
     AlgebraicLoop(String),
@@ -239,6 +260,17 @@ pub enum Error {
         /// What the FMU logged for it, or a note that it logged nothing.
         message: String,
     },
+    /// The integration of a Model Exchange FMU failed (a non-finite derivative, an endless
+    /// event iteration, a step size that collapsed, a request to terminate).
+    #[error("{instance}: Model Exchange integration failed at t = {time} s: {message}")]
+    Integration {
+        /// Instance name.
+        instance: String,
+        /// Time reached [s].
+        time: f64,
+        /// What went wrong.
+        message: String,
+    },
 }
 
 impl Error {
@@ -269,7 +301,7 @@ impl Error {
     /// Process exit code: 1 for a failed simulation, 2 for bad input.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Simulation { .. } => 1,
+            Error::Simulation { .. } | Error::Integration { .. } => 1,
             _ => 2,
         }
     }

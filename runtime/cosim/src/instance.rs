@@ -1,4 +1,5 @@
-//! FMI 2.0 co-simulation instances created with this library's own callback functions.
+//! FMI 2.0 instances (co-simulation or Model Exchange) created with this library's own callback
+//! functions.
 //!
 //! The `fmi` crate's instances hand every FMU a logger that aborts the host when an FMU logs
 //! with the status `fmi2Pending` or a number outside `fmi2Status` (its Rust callback panics
@@ -102,7 +103,34 @@ fn status(raw: binding::fmi2Status) -> Result<Fmi2Res, Fmi2Error> {
     }
 }
 
-/// One FMI 2.0 co-simulation instance; `fmi2FreeInstance` runs on drop.
+/// Which interface of an FMU an [`Instance`] was instantiated for (`fmi2Type`); in a scenario
+/// `interface = "cs"` or `"me"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+pub enum Interface {
+    /// `fmi2CoSimulation`: the FMU integrates itself in `fmi2DoStep`.
+    #[serde(rename = "cs")]
+    CoSimulation,
+    /// `fmi2ModelExchange`: the importer integrates the FMU's states ([`crate::me`]).
+    #[serde(rename = "me")]
+    ModelExchange,
+}
+
+/// What `fmi2NewDiscreteStates` reports (`fmi2EventInfo`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EventInfo {
+    /// `newDiscreteStatesNeeded`: call `fmi2NewDiscreteStates` again.
+    pub new_discrete_states_needed: bool,
+    /// `terminateSimulation`.
+    pub terminate_simulation: bool,
+    /// `nominalsOfContinuousStatesChanged`.
+    pub nominals_changed: bool,
+    /// `valuesOfContinuousStatesChanged`.
+    pub values_changed: bool,
+    /// `nextEventTime` when `nextEventTimeDefined`.
+    pub next_event_time: Option<f64>,
+}
+
+/// One FMI 2.0 instance; `fmi2FreeInstance` runs on drop.
 pub struct Instance {
     name: String,
     binding: Fmi2Binding,
@@ -130,10 +158,12 @@ pub(crate) enum InstantiateFailure {
 }
 
 impl Instance {
-    /// Calls `fmi2Instantiate` for co-simulation through `binding`, whose library exports every
-    /// function this type calls (the loader checks that before it hands a binding out).
+    /// Calls `fmi2Instantiate` for `interface` through `binding`, whose library exports every
+    /// function of that interface this type calls (the loader checks that before it hands a
+    /// binding out).
     pub(crate) fn new(
         binding: Fmi2Binding,
+        interface: Interface,
         name: &str,
         guid: &str,
         resource_location: &str,
@@ -154,7 +184,10 @@ impl Instance {
         let component = unsafe {
             binding.fmi2Instantiate(
                 c_name.as_ptr(),
-                binding::fmi2Type_fmi2CoSimulation,
+                match interface {
+                    Interface::CoSimulation => binding::fmi2Type_fmi2CoSimulation,
+                    Interface::ModelExchange => binding::fmi2Type_fmi2ModelExchange,
+                },
                 c_guid.as_ptr(),
                 c_resources.as_ptr(),
                 &*callbacks,
@@ -317,6 +350,110 @@ impl Instance {
         status(unsafe {
             self.binding
                 .fmi2SetString(self.component, vrs.as_ptr(), vrs.len(), pointers.as_ptr())
+        })
+    }
+}
+
+/// The Model Exchange functions (FMI 2.0, section 3.2), for an instance made with
+/// [`Interface::ModelExchange`]: the loader hands such a binding out only when it exports all of
+/// them.
+impl Instance {
+    /// `fmi2EnterEventMode`.
+    pub fn enter_event_mode(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        // SAFETY: `component` is a live instance of this binding.
+        status(unsafe { self.binding.fmi2EnterEventMode(self.component) })
+    }
+
+    /// `fmi2NewDiscreteStates`; fills `info`.
+    pub fn new_discrete_states(&mut self, info: &mut EventInfo) -> Result<Fmi2Res, Fmi2Error> {
+        let mut raw = binding::fmi2EventInfo::default();
+        // SAFETY: `raw` is a valid fmi2EventInfo for the FMU to write; `component` is live.
+        let result =
+            status(unsafe { self.binding.fmi2NewDiscreteStates(self.component, &mut raw) });
+        let yes = |b: binding::fmi2Boolean| b != binding::fmi2False as binding::fmi2Boolean;
+        *info = EventInfo {
+            new_discrete_states_needed: yes(raw.newDiscreteStatesNeeded),
+            terminate_simulation: yes(raw.terminateSimulation),
+            nominals_changed: yes(raw.nominalsOfContinuousStatesChanged),
+            values_changed: yes(raw.valuesOfContinuousStatesChanged),
+            next_event_time: yes(raw.nextEventTimeDefined).then_some(raw.nextEventTime),
+        };
+        result
+    }
+
+    /// `fmi2EnterContinuousTimeMode`.
+    pub fn enter_continuous_time_mode(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        // SAFETY: `component` is a live instance of this binding.
+        status(unsafe { self.binding.fmi2EnterContinuousTimeMode(self.component) })
+    }
+
+    /// `fmi2CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint = true)`: whether the FMU
+    /// asks for Event Mode (a step event) and whether it asks to terminate.
+    pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), Fmi2Error> {
+        let (mut enter, mut terminate) = (0, 0);
+        // SAFETY: both out-pointers point at live fmi2Booleans; `component` is live.
+        let result = status(unsafe {
+            self.binding.fmi2CompletedIntegratorStep(
+                self.component,
+                binding::fmi2True as binding::fmi2Boolean,
+                &mut enter,
+                &mut terminate,
+            )
+        });
+        result.map(|_| (enter != 0, terminate != 0))
+    }
+
+    /// `fmi2SetTime`.
+    pub fn set_time(&mut self, time: f64) -> Result<Fmi2Res, Fmi2Error> {
+        // SAFETY: `component` is a live instance of this binding.
+        status(unsafe { self.binding.fmi2SetTime(self.component, time) })
+    }
+
+    /// `fmi2SetContinuousStates` with `x.len()` states.
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Result<Fmi2Res, Fmi2Error> {
+        // SAFETY: `x` holds `x.len()` elements; `component` is live.
+        status(unsafe {
+            self.binding
+                .fmi2SetContinuousStates(self.component, x.as_ptr(), x.len())
+        })
+    }
+
+    /// `fmi2GetContinuousStates` into `x` (`x.len()` states).
+    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
+        // SAFETY: `x` holds `x.len()` writable elements; `component` is live.
+        status(unsafe {
+            self.binding
+                .fmi2GetContinuousStates(self.component, x.as_mut_ptr(), x.len())
+        })
+    }
+
+    /// `fmi2GetDerivatives` into `dx` (`dx.len()` states).
+    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
+        // SAFETY: `dx` holds `dx.len()` writable elements; `component` is live.
+        status(unsafe {
+            self.binding
+                .fmi2GetDerivatives(self.component, dx.as_mut_ptr(), dx.len())
+        })
+    }
+
+    /// `fmi2GetEventIndicators` into `z` (`z.len()` indicators).
+    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
+        // SAFETY: `z` holds `z.len()` writable elements; `component` is live.
+        status(unsafe {
+            self.binding
+                .fmi2GetEventIndicators(self.component, z.as_mut_ptr(), z.len())
+        })
+    }
+
+    /// `fmi2GetNominalsOfContinuousStates` into `nominals`.
+    pub fn get_nominals(&mut self, nominals: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
+        // SAFETY: `nominals` holds `nominals.len()` writable elements; `component` is live.
+        status(unsafe {
+            self.binding.fmi2GetNominalsOfContinuousStates(
+                self.component,
+                nominals.as_mut_ptr(),
+                nominals.len(),
+            )
         })
     }
 }

@@ -31,6 +31,7 @@ pub mod instance;
 pub mod loader;
 pub mod logging;
 pub mod master;
+pub mod me;
 pub mod record;
 pub mod scenario;
 pub mod ssp;

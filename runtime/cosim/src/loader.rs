@@ -1,5 +1,5 @@
-//! Loads any FMI 2.0 co-simulation FMU, archive or unpacked folder, through the `fmi` crate's
-//! importer.
+//! Loads any FMI 2.0 FMU, co-simulation or Model Exchange or both, archive or unpacked folder,
+//! through the `fmi` crate's importer.
 //!
 //! Each [`Fmu`] is extracted to its own temporary folder, every entry checked first
 //! ([`crate::archive`]: names, file types, sizes), and its library is opened once with
@@ -23,7 +23,7 @@ use fmi::schema::traits::FmiModelDescription;
 use fmi::traits::FmiImport;
 
 use crate::error::{Error, FmuProblem};
-use crate::instance::{Instance, InstantiateFailure};
+use crate::instance::{Instance, InstantiateFailure, Interface};
 
 /// Type of a scalar variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -81,8 +81,9 @@ pub struct Fmu {
     variables: Vec<Variable>,
     feedthrough: bool,
     platforms: Vec<String>,
-    /// Holds the library open for the lifetime of the FMU: one handle per FMU.
-    _binding: fmi::fmi2::binding::Fmi2Binding,
+    /// Holds the library of each declared interface open for the lifetime of the FMU: one
+    /// handle per library (one when both interfaces share a model identifier).
+    _bindings: Vec<fmi::fmi2::binding::Fmi2Binding>,
 }
 
 impl std::fmt::Debug for Fmu {
@@ -131,11 +132,26 @@ impl Fmu {
         let import = <Fmi2Import as FmiImport>::new(dir, &xml)
             .map_err(|e| fail(FmuProblem::BadModelDescription(one_line(&e.to_string()))))?;
         let md = import.model_description();
-        let identifier = model_identifier(md).map_err(fail)?;
         let platforms = list_platforms(import.archive_path());
-        let binding = open_library(&import, &identifier, &platforms).map_err(fail)?;
-        if let Some(missing) = missing_function(&binding) {
-            return Err(fail(FmuProblem::MissingFunction(missing)));
+        let mut bindings: Vec<(String, fmi::fmi2::binding::Fmi2Binding)> = Vec::new();
+        for interface in [Interface::CoSimulation, Interface::ModelExchange] {
+            let Some(identifier) = model_identifier(md, interface).map_err(fail)? else {
+                continue;
+            };
+            if !bindings.iter().any(|(id, _)| *id == identifier) {
+                let binding = open_library(&import, &identifier, &platforms).map_err(fail)?;
+                bindings.push((identifier.clone(), binding));
+            }
+            let binding = bindings
+                .iter()
+                .find(|(id, _)| *id == identifier)
+                .map(|(_, b)| b);
+            if let Some(missing) = binding.and_then(|b| missing_function(b, interface)) {
+                return Err(fail(FmuProblem::MissingFunction(missing)));
+            }
+        }
+        if md.model_exchange.is_some() {
+            check_states(md).map_err(fail)?;
         }
         let extra = XmlExtras::read(&doc);
         let variables = md
@@ -152,7 +168,7 @@ impl Fmu {
             variables,
             feedthrough,
             platforms,
-            _binding: binding,
+            _bindings: bindings.into_iter().map(|(_, b)| b).collect(),
         })
     }
 
@@ -195,19 +211,91 @@ impl Fmu {
     /// Creates a co-simulation instance with this library's callbacks ([`crate::instance`]).
     /// `name` must not contain NUL (scenario names are checked to be letters, digits and `_`).
     pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<Instance, Error> {
+        self.instantiate_as(Interface::CoSimulation, name, logging_on)
+    }
+
+    /// Creates an instance of `interface`, as [`Fmu::instantiate`]; an interface the FMU does
+    /// not declare is [`FmuProblem::NoInterface`].
+    pub fn instantiate_as(
+        &self,
+        interface: Interface,
+        name: &str,
+        logging_on: bool,
+    ) -> Result<Instance, Error> {
         let fail = || Error::fmu(&self.path, FmuProblem::Instantiate(name.replace('\0', "")));
         let md = self.model_description();
-        let identifier = md
-            .co_simulation
-            .as_ref()
-            .map(|cs| cs.model_identifier.as_str())
-            .ok_or_else(fail)?;
+        let identifier = self
+            .identifier(interface)
+            .ok_or_else(|| Error::fmu(&self.path, FmuProblem::NoInterface(interface)))?;
         // A second handle of the same library: the dynamic loader counts it, nothing is reloaded.
         let binding = self.import.binding(identifier).map_err(|_| fail())?;
         let resources = self.import.canonical_resource_path_string();
-        Instance::new(binding, name, &md.guid, &resources, logging_on).map_err(|e| match e {
-            InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
+        Instance::new(binding, interface, name, &md.guid, &resources, logging_on).map_err(|e| {
+            match e {
+                InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
+            }
         })
+    }
+
+    /// The model identifier of `interface`, when the FMU declares it.
+    fn identifier(&self, interface: Interface) -> Option<&str> {
+        let md = self.model_description();
+        match interface {
+            Interface::CoSimulation => md.co_simulation.as_ref().map(|cs| &cs.model_identifier),
+            Interface::ModelExchange => md.model_exchange.as_ref().map(|me| &me.model_identifier),
+        }
+        .map(String::as_str)
+    }
+
+    /// Whether the model description declares `interface` (its functions are then exported:
+    /// the loader checked them).
+    pub fn has_interface(&self, interface: Interface) -> bool {
+        self.identifier(interface).is_some()
+    }
+
+    /// The interface a component uses when its scenario does not say: co-simulation when the
+    /// FMU has it, else Model Exchange.
+    pub fn default_interface(&self) -> Interface {
+        if self.has_interface(Interface::CoSimulation) {
+            Interface::CoSimulation
+        } else {
+            Interface::ModelExchange
+        }
+    }
+
+    /// Whether `interface` declares `canBeInstantiatedOnlyOncePerProcess`.
+    pub fn once_per_process(&self, interface: Interface) -> bool {
+        let md = self.model_description();
+        match interface {
+            Interface::CoSimulation => md
+                .co_simulation
+                .as_ref()
+                .and_then(|cs| cs.can_be_instantiated_only_once_per_process),
+            Interface::ModelExchange => md
+                .model_exchange
+                .as_ref()
+                .and_then(|me| me.can_be_instantiated_only_once_per_process),
+        }
+        .unwrap_or(false)
+    }
+
+    /// Number of continuous states (the `<Derivatives>` of the `<ModelStructure>`).
+    pub fn number_of_states(&self) -> usize {
+        self.model_description().num_states()
+    }
+
+    /// `numberOfEventIndicators` (0 when absent).
+    pub fn number_of_event_indicators(&self) -> usize {
+        self.model_description().num_event_indicators()
+    }
+
+    /// Whether Model Exchange declares `completedIntegratorStepNotNeeded`.
+    pub fn completed_integrator_step_not_needed(&self) -> bool {
+        self.model_description()
+            .model_exchange
+            .as_ref()
+            .and_then(|me| me.completed_integrator_step_not_needed)
+            .unwrap_or(false)
     }
 
     /// The model name from the model description.
@@ -254,7 +342,8 @@ fn read_model_description(dir: &Path) -> Result<String, FmuProblem> {
     }
 }
 
-/// Checks that `doc` is an FMI 2.0 model description with a co-simulation interface.
+/// Checks that `doc` is an FMI 2.0 model description with a co-simulation or Model Exchange
+/// interface.
 fn check_root(doc: &roxmltree::Document) -> Result<(), FmuProblem> {
     let root = doc.root_element();
     if root.tag_name().name() != "fmiModelDescription" {
@@ -267,19 +356,27 @@ fn check_root(doc: &roxmltree::Document) -> Result<(), FmuProblem> {
     if version != "2.0" && !version.starts_with("2.0.") {
         return Err(FmuProblem::NotFmi2(version.to_owned()));
     }
-    if !root.children().any(|n| n.has_tag_name("CoSimulation")) {
+    if !root
+        .children()
+        .any(|n| n.has_tag_name("CoSimulation") || n.has_tag_name("ModelExchange"))
+    {
         return Err(FmuProblem::NoCoSimulation);
     }
     Ok(())
 }
 
-/// The co-simulation model identifier of `md`, which must be a C name.
-fn model_identifier(md: &Fmi2ModelDescription) -> Result<String, FmuProblem> {
-    let identifier = md
-        .co_simulation
-        .as_ref()
-        .map(|cs| cs.model_identifier.clone())
-        .ok_or(FmuProblem::NoCoSimulation)?;
+/// The model identifier of `interface` in `md`, when declared; it must be a C name.
+fn model_identifier(
+    md: &Fmi2ModelDescription,
+    interface: Interface,
+) -> Result<Option<String>, FmuProblem> {
+    let identifier = match interface {
+        Interface::CoSimulation => md.co_simulation.as_ref().map(|cs| &cs.model_identifier),
+        Interface::ModelExchange => md.model_exchange.as_ref().map(|me| &me.model_identifier),
+    };
+    let Some(identifier) = identifier.cloned() else {
+        return Ok(None);
+    };
     // FMI 2.0 makes the identifier a C name; anything else could point outside binaries/.
     let c_name = identifier
         .chars()
@@ -293,7 +390,36 @@ fn model_identifier(md: &Fmi2ModelDescription) -> Result<String, FmuProblem> {
             "modelIdentifier \"{identifier}\" is not a C identifier"
         )));
     }
-    Ok(identifier)
+    Ok(Some(identifier))
+}
+
+/// Checks the continuous states of a Model Exchange FMU: each `<Derivatives>` unknown is a Real
+/// variable whose `derivative` attribute names a Real state (FMI 2.0, section 2.2.8).
+fn check_states(md: &Fmi2ModelDescription) -> Result<(), FmuProblem> {
+    let variables = &md.model_variables.variables;
+    let real = |index: u32| {
+        index
+            .checked_sub(1)
+            .and_then(|i| variables.get(i as usize))
+            .and_then(|sv| match &sv.elem {
+                ScalarVariableElement::Real(r) => Some(r),
+                _ => None,
+            })
+    };
+    for unknown in &md.model_structure.derivatives.unknowns {
+        let bad = |what: &str| {
+            FmuProblem::BadModelDescription(format!(
+                "ModelStructure/Derivatives: Unknown index {} {what}",
+                unknown.index
+            ))
+        };
+        let derivative = real(unknown.index).ok_or_else(|| bad("is not a Real variable"))?;
+        let state = derivative
+            .derivative
+            .ok_or_else(|| bad("has no derivative attribute"))?;
+        real(state).ok_or_else(|| bad("is the derivative of no Real variable"))?;
+    }
+    Ok(())
 }
 
 /// Opens the library of `identifier` for this platform once its ELF headers are checked.
@@ -510,9 +636,12 @@ fn elf_problem(bytes: &[u8]) -> Option<String> {
     truncated.then(|| "truncated ELF file: a loadable segment ends past the end of the file".into())
 }
 
-/// The first fmi2 function the runtime may call that the binary does not export.
-fn missing_function(b: &fmi::fmi2::binding::Fmi2Binding) -> Option<&'static str> {
-    [
+/// The first fmi2 function of `interface` the runtime may call that the binary does not export.
+fn missing_function(
+    b: &fmi::fmi2::binding::Fmi2Binding,
+    interface: Interface,
+) -> Option<&'static str> {
+    let common = [
         ("fmi2GetTypesPlatform", b.fmi2GetTypesPlatform.is_err()),
         ("fmi2GetVersion", b.fmi2GetVersion.is_err()),
         ("fmi2SetDebugLogging", b.fmi2SetDebugLogging.is_err()),
@@ -538,11 +667,46 @@ fn missing_function(b: &fmi::fmi2::binding::Fmi2Binding) -> Option<&'static str>
         ("fmi2SetBoolean", b.fmi2SetBoolean.is_err()),
         ("fmi2SetString", b.fmi2SetString.is_err()),
         ("fmi2FreeFMUstate", b.fmi2FreeFMUstate.is_err()),
+    ];
+    let co_simulation = [
         ("fmi2DoStep", b.fmi2DoStep.is_err()),
         ("fmi2GetStatus", b.fmi2GetStatus.is_err()),
-    ]
-    .into_iter()
-    .find_map(|(name, missing)| missing.then_some(name))
+    ];
+    let model_exchange = [
+        ("fmi2EnterEventMode", b.fmi2EnterEventMode.is_err()),
+        ("fmi2NewDiscreteStates", b.fmi2NewDiscreteStates.is_err()),
+        (
+            "fmi2EnterContinuousTimeMode",
+            b.fmi2EnterContinuousTimeMode.is_err(),
+        ),
+        (
+            "fmi2CompletedIntegratorStep",
+            b.fmi2CompletedIntegratorStep.is_err(),
+        ),
+        ("fmi2SetTime", b.fmi2SetTime.is_err()),
+        (
+            "fmi2SetContinuousStates",
+            b.fmi2SetContinuousStates.is_err(),
+        ),
+        ("fmi2GetDerivatives", b.fmi2GetDerivatives.is_err()),
+        ("fmi2GetEventIndicators", b.fmi2GetEventIndicators.is_err()),
+        (
+            "fmi2GetContinuousStates",
+            b.fmi2GetContinuousStates.is_err(),
+        ),
+        (
+            "fmi2GetNominalsOfContinuousStates",
+            b.fmi2GetNominalsOfContinuousStates.is_err(),
+        ),
+    ];
+    let specific: &[(&'static str, bool)] = match interface {
+        Interface::CoSimulation => &co_simulation,
+        Interface::ModelExchange => &model_exchange,
+    };
+    common
+        .iter()
+        .chain(specific)
+        .find_map(|&(name, missing)| missing.then_some(name))
 }
 
 /// Collapses a multi-line message into one line; control characters a file put in it (a NUL

@@ -22,9 +22,10 @@ use fmi::fmi2::schema::Causality;
 use fmi::fmi2::{Fmi2Error, Fmi2Res};
 
 use crate::error::{Error, FmuProblem, ScenarioProblem};
-use crate::instance::Instance;
+use crate::instance::{Instance, Interface};
 use crate::loader::{Fmu, VarType, Variable};
 use crate::logging;
+use crate::me::{Counts, MeComponent, Tolerances};
 use crate::record::Recorder;
 use crate::scenario::{Scenario, Value, split_reference};
 
@@ -131,6 +132,9 @@ struct Comp<'f> {
     fmu: &'f Fmu,
     logging: bool,
     feedthrough: bool,
+    interface: Interface,
+    /// The integration settings of a Model Exchange component.
+    tolerances: Option<Tolerances>,
     params: Vec<(String, Param)>,
     /// Inputs to set, with the slot each one comes from (same order as the input buffers).
     inputs: Buffers,
@@ -174,6 +178,9 @@ pub struct RunSummary {
     pub metrics: Vec<MetricResult>,
     /// Wall-clock time of initialization and stepping.
     pub elapsed: Duration,
+    /// What the integration of each Model Exchange component counted (instance name, counts),
+    /// in scenario order.
+    pub model_exchange: Vec<(String, Counts)>,
 }
 
 /// A scenario resolved against loaded FMUs, ready to run any number of times.
@@ -344,12 +351,7 @@ impl<'f> System<'f> {
                 break;
             }
             for (live, comp) in live.iter_mut().zip(&self.comps) {
-                check(
-                    live.instance.do_step(t, self.step, true),
-                    &comp.name,
-                    "fmi2DoStep",
-                    t,
-                )?;
+                live.instance.do_step(t, self.step, &comp.name)?;
             }
         }
         recorder.end().map_err(|e| Error::io(recorder.path(), e))?;
@@ -362,6 +364,13 @@ impl<'f> System<'f> {
                 t_end,
             )?;
         }
+        let model_exchange = live
+            .iter()
+            .filter_map(|l| match &l.instance {
+                Unit::Me(me) => Some((me.name().to_owned(), me.counts())),
+                Unit::Cs(_) => None,
+            })
+            .collect();
         kept.live = live;
         kept.fmus.clear();
         kept.fmus.extend(self.comps.iter().map(|c| c.fmu));
@@ -384,6 +393,7 @@ impl<'f> System<'f> {
             steps: self.steps,
             metrics,
             elapsed: began.elapsed(),
+            model_exchange,
         })
     }
 
@@ -397,7 +407,12 @@ impl<'f> System<'f> {
                 .iter()
                 .zip(&kept.fmus)
                 .zip(&kept.live)
-                .all(|((c, f), l)| std::ptr::eq(c.fmu, *f) && l.instance.name() == c.name);
+                .all(|((c, f), l)| {
+                    std::ptr::eq(c.fmu, *f)
+                        && l.instance.name() == c.name
+                        && matches!(l.instance, Unit::Me(_))
+                            == (c.interface == Interface::ModelExchange)
+                });
         let reused = std::mem::take(&mut kept.live);
         kept.fmus.clear();
         let mut instances = Vec::with_capacity(self.comps.len());
@@ -409,14 +424,24 @@ impl<'f> System<'f> {
         } else {
             drop(reused);
             for comp in &self.comps {
-                instances.push(comp.fmu.instantiate(&comp.name, comp.logging)?);
+                instances.push(match comp.tolerances {
+                    Some(tolerances) if comp.interface == Interface::ModelExchange => {
+                        Unit::Me(Box::new(MeComponent::new(
+                            comp.fmu,
+                            &comp.name,
+                            comp.logging,
+                            tolerances,
+                        )?))
+                    }
+                    _ => Unit::Cs(comp.fmu.instantiate(&comp.name, comp.logging)?),
+                });
             }
         }
         self.initialize(instances)
     }
 
     /// Sets every component's start values and initializes it.
-    fn initialize(&self, instances: Vec<Instance>) -> Result<Vec<Live>, Error> {
+    fn initialize(&self, instances: Vec<Unit>) -> Result<Vec<Live>, Error> {
         let mut live = Vec::with_capacity(self.comps.len());
         for (mut instance, comp) in instances.into_iter().zip(&self.comps) {
             for (name, param) in &comp.params {
@@ -431,7 +456,9 @@ impl<'f> System<'f> {
                     ),
                     Param::String(vr, s) => (
                         "fmi2SetString",
-                        instance.set_string(&[*vr], std::slice::from_ref(s)),
+                        instance
+                            .instance()
+                            .set_string(&[*vr], std::slice::from_ref(s)),
                     ),
                 };
                 check(status, &comp.name, call, self.start).map_err(|e| match e {
@@ -471,12 +498,8 @@ impl<'f> System<'f> {
             });
         }
         for (live, comp) in live.iter_mut().zip(&self.comps) {
-            check(
-                live.instance.exit_initialization_mode(),
-                &comp.name,
-                "fmi2ExitInitializationMode",
-                self.start,
-            )?;
+            live.instance
+                .exit_initialization_mode(&comp.name, self.start)?;
         }
         Ok(live)
     }
@@ -566,10 +589,106 @@ impl Instances<'_> {
     }
 }
 
+/// An instance as the master drives it: a co-simulation FMU, or a Model Exchange FMU with its
+/// integrator, which takes the same calls.
+#[derive(Debug)]
+enum Unit {
+    Cs(Instance),
+    Me(Box<MeComponent>),
+}
+
+impl Unit {
+    fn instance(&mut self) -> &mut Instance {
+        match self {
+            Unit::Cs(instance) => instance,
+            Unit::Me(me) => me.instance(),
+        }
+    }
+
+    fn name(&self) -> &str {
+        match self {
+            Unit::Cs(instance) => instance.name(),
+            Unit::Me(me) => me.name(),
+        }
+    }
+
+    fn reset(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        match self {
+            Unit::Cs(instance) => instance.reset(),
+            Unit::Me(me) => me.reset(),
+        }
+    }
+
+    fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Result<Fmi2Res, Fmi2Error> {
+        match self {
+            Unit::Cs(instance) => instance.setup_experiment(tolerance, start, stop),
+            Unit::Me(me) => me.setup_experiment(tolerance, start, stop),
+        }
+    }
+
+    fn enter_initialization_mode(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        self.instance().enter_initialization_mode()
+    }
+
+    fn exit_initialization_mode(&mut self, name: &str, t: f64) -> Result<(), Error> {
+        match self {
+            Unit::Cs(instance) => check(
+                instance.exit_initialization_mode(),
+                name,
+                "fmi2ExitInitializationMode",
+                t,
+            ),
+            Unit::Me(me) => me.exit_initialization_mode(),
+        }
+    }
+
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Res, Fmi2Error> {
+        match self {
+            Unit::Cs(instance) => instance.set_real(vrs, values),
+            Unit::Me(me) => me.set_real(vrs, values),
+        }
+    }
+
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<Fmi2Res, Fmi2Error> {
+        match self {
+            Unit::Cs(instance) => instance.set_integer(vrs, values),
+            Unit::Me(me) => me.set_integer(vrs, values),
+        }
+    }
+
+    fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<Fmi2Res, Fmi2Error> {
+        match self {
+            Unit::Cs(instance) => instance.set_boolean(vrs, values),
+            Unit::Me(me) => me.set_boolean(vrs, values),
+        }
+    }
+
+    fn terminate(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        match self {
+            Unit::Cs(instance) => instance.terminate(),
+            Unit::Me(me) => me.terminate(),
+        }
+    }
+
+    /// Step 4 of the master algorithm: `fmi2DoStep`, or the integration over the step.
+    #[inline]
+    fn do_step(&mut self, t: f64, h: f64, name: &str) -> Result<(), Error> {
+        match self {
+            Unit::Cs(instance) => check(instance.do_step(t, h, true), name, "fmi2DoStep", t),
+            Unit::Me(me) => me.do_step(t, h),
+        }
+    }
+}
+
 /// The run-time state of one component.
 #[derive(Debug)]
 struct Live {
-    instance: Instance,
+    instance: Unit,
     inputs: Buffers,
     reads: Buffers,
     recorded: Buffers,
@@ -585,7 +704,8 @@ fn slot_value(live: &[Live], slot: &Slot) -> f64 {
     }
 }
 
-fn get(instance: &mut Instance, b: &mut Buffers, name: &str, t: f64) -> Result<(), Error> {
+fn get(unit: &mut Unit, b: &mut Buffers, name: &str, t: f64) -> Result<(), Error> {
+    let instance = unit.instance();
     if !b.real_vr.is_empty() {
         check(
             instance.get_real(&b.real_vr, &mut b.real),
@@ -621,7 +741,7 @@ fn read(live: &mut Live, name: &str, t: f64) -> Result<(), Error> {
 /// with what the FMU logged. Inlined, with the failure out of line: it follows every FMI call
 /// of a step.
 #[inline]
-fn check(
+pub(crate) fn check(
     status: Result<Fmi2Res, Fmi2Error>,
     instance: &str,
     call: &'static str,
@@ -635,7 +755,7 @@ fn check(
 
 #[cold]
 #[inline(never)]
-fn failure(
+pub(crate) fn failure(
     status: Result<Fmi2Res, Fmi2Error>,
     instance: &str,
     call: &'static str,
@@ -733,12 +853,13 @@ fn component<'f>(
         return Err(bad(ScenarioProblem::BadComponentName(c.name.clone())));
     }
     let fmu = fmus.fmu(&c.fmu)?;
-    let once = fmu
-        .model_description()
-        .co_simulation
-        .as_ref()
-        .and_then(|cs| cs.can_be_instantiated_only_once_per_process)
-        .unwrap_or(false);
+    let (interface, tolerances) = interface(c, fmu).map_err(|reason| {
+        bad(ScenarioProblem::Interface {
+            component: c.name.clone(),
+            reason,
+        })
+    })?;
+    let once = fmu.once_per_process(interface);
     if once && comps.iter().any(|k: &Comp| std::ptr::eq(k.fmu, fmu)) {
         return Err(bad(ScenarioProblem::OncePerProcess(fmu.file_name())));
     }
@@ -751,6 +872,8 @@ fn component<'f>(
         fmu,
         logging: c.logging,
         feedthrough: fmu.has_feedthrough(),
+        interface,
+        tolerances,
         params,
         inputs: Buffers::default(),
         input_real_src: Vec::new(),
@@ -759,6 +882,49 @@ fn component<'f>(
         reads: Buffers::default(),
         recorded: Buffers::default(),
     })
+}
+
+/// The interface component `c` uses, and its integration settings for Model Exchange; or why
+/// the scenario's choice does not fit the FMU.
+fn interface(
+    c: &crate::scenario::Component,
+    fmu: &Fmu,
+) -> Result<(Interface, Option<Tolerances>), String> {
+    let interface = c.interface.unwrap_or_else(|| fmu.default_interface());
+    if !fmu.has_interface(interface) {
+        return Err(format!(
+            "{} has no {} interface",
+            fmu.file_name(),
+            crate::error::interface_name(interface)
+        ));
+    }
+    if interface == Interface::CoSimulation {
+        let given = [("rtol", c.rtol), ("atol", c.atol), ("max_step", c.max_step)];
+        if let Some((key, _)) = given.iter().find(|(_, v)| v.is_some()) {
+            return Err(format!(
+                "{key} applies to Model Exchange only (interface = \"me\")"
+            ));
+        }
+        return Ok((interface, None));
+    }
+    let rtol = c
+        .rtol
+        .or_else(|| {
+            fmu.model_description()
+                .default_experiment
+                .as_ref()
+                .and_then(|de| de.tolerance)
+        })
+        .unwrap_or(crate::me::DEFAULT_RTOL);
+    let tolerances = Tolerances {
+        rtol,
+        atol: c.atol.unwrap_or(rtol),
+        max_step: c.max_step,
+    };
+    match tolerances.problem() {
+        Some(problem) => Err(problem),
+        None => Ok((interface, Some(tolerances))),
+    }
 }
 
 /// The start value `value` of variable `name` of component `c`, checked against its FMU.

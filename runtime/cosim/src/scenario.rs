@@ -15,6 +15,10 @@
 //! fmu = "../target/fmu/PamPlant.fmu"  # archive or unpacked folder, relative to this file
 //! logging = false                     # fmi2Instantiate's loggingOn (default false)
 //! parameters = { load = 2.5, tau_p = 0.03, damping_rule = 0 }
+//! interface = "me"                    # "cs" or "me"; default "cs" when the FMU has it, else "me"
+//! rtol = 1e-10                        # Model Exchange only: the integrator's relative tolerance
+//! atol = 1e-12                        # Model Exchange only: absolute tolerance x each state's nominal
+//! max_step = 1e-3                     # Model Exchange only: largest integrator step [s]
 //!
 //! [[connection]]
 //! from = "controller.p_cmd"           # an output
@@ -26,6 +30,11 @@
 //! signal = "plant.y"
 //! from = 0.5                          # s, default start
 //! ```
+//!
+//! A Model Exchange component is integrated between communication points by [`crate::me`] with
+//! its inputs held, and is stepped like a co-simulation one. Without `rtol` it takes the FMU's
+//! `DefaultExperiment` tolerance, else 1e-6; without `atol` it takes `rtol`. The tolerance keys
+//! on a co-simulation component are an error.
 //!
 //! Parameter values are TOML floats or integers for Real variables, integers for Integer and
 //! Enumeration, booleans for Boolean and strings for String variables; the variable must be a
@@ -72,7 +81,7 @@ fn one() -> u64 {
 }
 
 /// One FMU instance.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Component {
     /// Instance name.
@@ -85,6 +94,22 @@ pub struct Component {
     /// Start values to set before initialization, by variable name.
     #[serde(default)]
     pub parameters: BTreeMap<String, Value>,
+    /// `"cs"` (co-simulation) or `"me"` (Model Exchange, integrated by [`crate::me`]); default:
+    /// co-simulation when the FMU has it, else Model Exchange.
+    #[serde(default)]
+    pub interface: Option<crate::instance::Interface>,
+    /// Model Exchange only: relative tolerance of the integrator (default: the FMU's
+    /// `DefaultExperiment` tolerance, else [`crate::me::DEFAULT_RTOL`]).
+    #[serde(default)]
+    pub rtol: Option<f64>,
+    /// Model Exchange only: absolute tolerance, per state times its nominal value (default:
+    /// `rtol`).
+    #[serde(default)]
+    pub atol: Option<f64>,
+    /// Model Exchange only: largest integrator step [s] (default: none beyond the
+    /// communication step).
+    #[serde(default)]
+    pub max_step: Option<f64>,
 }
 
 /// A parameter value as written in TOML.

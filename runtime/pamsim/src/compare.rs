@@ -238,6 +238,7 @@ pub fn scenario(
         fmu: dir.join(file),
         logging: false,
         parameters,
+        ..Component::default()
     };
     let wire = |from: &str, to: &str| Connection {
         from: from.to_owned(),

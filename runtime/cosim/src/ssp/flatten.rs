@@ -149,6 +149,10 @@ pub(super) fn scenario(
                 fmu: fmu.clone(),
                 logging: false,
                 parameters,
+                interface: None,
+                rtol: None,
+                atol: None,
+                max_step: None,
             })
             .collect(),
         connections,

@@ -1,0 +1,769 @@
+//! Model Exchange FMUs driven as co-simulation components: the importer integrates the FMU's
+//! continuous states between communication points, and the rest of a scenario sees inputs set,
+//! `step(t, h)` and outputs got, exactly as for a co-simulation FMU.
+//!
+//! # The integrator
+//!
+//! The states are integrated by the Dormand-Prince 5(4) method (`DOPRI5`) of the
+//! `differential-equations` crate, driven one step at a time through its
+//! `OrdinaryNumericalMethod::step` and `Interpolation::interpolate`. It was chosen over
+//! `diffsol` and `ode_solvers` because it gives both things an FMI importer needs from outside
+//! the solver: a step-by-step API (so `fmi2CompletedIntegratorStep` follows every accepted step
+//! and event indicators are checked at its end) and a dense output of the step just taken (so a
+//! sign change of an event indicator is located inside the step on the interpolant, without
+//! recomputing the step). With default features it pulls in no linear algebra crate. `diffsol`
+//! (BDF and SDIRK with root finding) needs the right-hand side as a closure that cannot fail and
+//! brings `nalgebra` or `faer`; `ode_solvers` has DOPRI5 but no step-by-step API. The plants here
+//! are not stiff at the tolerances used, so an explicit method is the right tool.
+//!
+//! # One communication step (FMI 2.0, section 3.2.3)
+//!
+//! `fmi2SetReal` of an input whose value changed at a communication point is an event: the
+//! component enters Event Mode before it sets the value (inputs are held over the step, so a
+//! change is a discontinuity). `step(t, h)` then
+//! 1. finishes a pending event: `fmi2NewDiscreteStates` until `newDiscreteStatesNeeded` is false,
+//!    `fmi2EnterContinuousTimeMode`, re-reads the states if `valuesOfContinuousStatesChanged`
+//!    and the nominals if `nominalsOfContinuousStatesChanged`, and takes `nextEventTime`;
+//! 2. integrates to `t + h`, or to the next time event if it comes first. After each accepted
+//!    step the FMU gets the new time and states, its event indicators are compared with those at
+//!    the start of the step (an event is a change between `z > 0` and `z <= 0`), and
+//!    `fmi2CompletedIntegratorStep` is called (unless `completedIntegratorStepNotNeeded`). A
+//!    sign change is located by bisection on the step's interpolant to [`EVENT_TIME_TOLERANCE`];
+//!    the FMU is set to the located time and state, and enters Event Mode there (a state event);
+//!    `enterEventMode` from `fmi2CompletedIntegratorStep` is a step event, `nextEventTime`
+//!    reached a time event. Each event is handled as in 1 and the integration restarts there.
+//!
+//! Every communication step restarts the integrator (the input is discontinuous there); the
+//! step size of the last accepted step is kept as the first guess of the next one.
+
+use std::cell::{Cell, RefCell};
+
+use differential_equations::interpolate::Interpolation;
+use differential_equations::methods::ExplicitRungeKutta;
+use differential_equations::ode::{ODE, OrdinaryNumericalMethod};
+use differential_equations::status::Status;
+use differential_equations::tolerance::Tolerance;
+use fmi::fmi2::{Fmi2Error, Fmi2Res};
+
+use crate::error::Error;
+use crate::instance::{EventInfo, Instance};
+use crate::loader::Fmu;
+
+/// Width [s] of the bracket a state event is located to. Far below the communication steps and
+/// the solver tolerances used; a located event moves a state by at most the jump of its
+/// derivative times this.
+pub const EVENT_TIME_TOLERANCE: f64 = 1e-12;
+/// Most `fmi2NewDiscreteStates` calls of one event iteration before the run stops: an FMU that
+/// keeps asking for more is in an endless event loop.
+const MAX_EVENT_ITERATIONS: usize = 1000;
+/// Most integrator steps (accepted or rejected) within one communication step.
+const MAX_STEPS_PER_INTERVAL: usize = 1_000_000;
+/// Default relative tolerance when neither the scenario nor the FMU's default experiment gives
+/// one.
+pub const DEFAULT_RTOL: f64 = 1e-6;
+
+/// Integration settings of one Model Exchange component (scenario keys `rtol`, `atol`,
+/// `max_step`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// Relative tolerance of the integrator's error estimate.
+    pub rtol: f64,
+    /// Absolute tolerance, scaled for each state by its nominal value.
+    pub atol: f64,
+    /// Largest integrator step [s] (`None`: only the communication step bounds it).
+    pub max_step: Option<f64>,
+}
+
+impl Tolerances {
+    /// The problem with these settings, if any: tolerances must be finite and positive, and
+    /// `max_step` too.
+    pub fn problem(&self) -> Option<String> {
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        if !positive(self.rtol) {
+            return Some(format!(
+                "rtol must be positive and finite, got {}",
+                self.rtol
+            ));
+        }
+        if !positive(self.atol) {
+            return Some(format!(
+                "atol must be positive and finite, got {}",
+                self.atol
+            ));
+        }
+        match self.max_step {
+            Some(h) if !positive(h) => {
+                Some(format!("max_step must be positive and finite, got {h}"))
+            }
+            _ => None,
+        }
+    }
+}
+
+/// What the integration of one component counted over a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counts {
+    /// State events: an event indicator changed sign inside an integrator step.
+    pub state_events: u64,
+    /// Time events: `nextEventTime` reached.
+    pub time_events: u64,
+    /// Step events: `fmi2CompletedIntegratorStep` asked for Event Mode.
+    pub step_events: u64,
+    /// Events for an input that changed at a communication point.
+    pub input_events: u64,
+    /// Input events across which an event indicator changed sign (a switch of the model caused
+    /// by the jump of an input).
+    pub input_switches: u64,
+    /// Accepted integrator steps.
+    pub steps: u64,
+    /// Right-hand side evaluations (`fmi2GetDerivatives`).
+    pub derivatives: u64,
+}
+
+/// Where an [`MeComponent`] is in the FMI 2.0 Model Exchange state machine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    /// Instantiated or Initialization Mode: values are passed through.
+    Setup,
+    /// Event Mode, waiting for the event iteration (after initialization or an input change).
+    Event,
+    /// Continuous-Time Mode.
+    Continuous,
+}
+
+/// A Model Exchange instance with its integrator: a component that steps like co-simulation.
+#[derive(Debug)]
+pub struct MeComponent {
+    instance: Instance,
+    name: String,
+    nx: usize,
+    completed_step_needed: bool,
+    tolerances: Tolerances,
+    mode: Mode,
+    time: f64,
+    x: Vec<f64>,
+    nominals: Vec<f64>,
+    z: Vec<f64>,
+    z_trial: Vec<f64>,
+    next_event: Option<f64>,
+    held_real: Vec<f64>,
+    held_int: Vec<i32>,
+    held_bool: Vec<i32>,
+    last_step: f64,
+    counts: Counts,
+}
+
+/// Why the integration stopped inside a step.
+enum Stop {
+    /// Reached the end of the interval.
+    End,
+    /// A state or step event at the FMU's current time.
+    Event,
+}
+
+/// The FMU as the solver's right-hand side. The solver calls it through `&self`; the FMU calls
+/// need the instance mutably, hence the cells. A failed call or a non-finite derivative is kept
+/// in `failure` and the derivative set to NaN, which the solver rejects; the driver checks
+/// `failure` after every solver step.
+struct Rhs<'a> {
+    instance: RefCell<&'a mut Instance>,
+    nx: usize,
+    x: RefCell<Vec<f64>>,
+    dx: RefCell<Vec<f64>>,
+    failure: RefCell<Option<Failure>>,
+    evaluations: Cell<u64>,
+}
+
+#[derive(Debug)]
+enum Failure {
+    Call(&'static str, Result<Fmi2Res, Fmi2Error>),
+    NonFinite { index: usize, value: f64 },
+}
+
+impl ODE<f64, Vec<f64>> for Rhs<'_> {
+    fn diff(&self, t: f64, y: &Vec<f64>, dydt: &mut Vec<f64>) {
+        self.evaluations.set(self.evaluations.get() + 1);
+        if self.failure.borrow().is_some() {
+            dydt.fill(f64::NAN);
+            return;
+        }
+        if self.nx == 0 {
+            // The dummy state of an FMU without states (see `MeComponent::state_vector`).
+            dydt.fill(0.0);
+            return;
+        }
+        let mut instance = self.instance.borrow_mut();
+        let mut x = self.x.borrow_mut();
+        let mut dx = self.dx.borrow_mut();
+        x.copy_from_slice(y);
+        let calls = [
+            ("fmi2SetTime", instance.set_time(t)),
+            (
+                "fmi2SetContinuousStates",
+                instance.set_continuous_states(&x),
+            ),
+            ("fmi2GetDerivatives", instance.get_derivatives(&mut dx)),
+        ];
+        if let Some((call, status)) = calls
+            .into_iter()
+            .find(|(_, s)| !matches!(s, Ok(Fmi2Res::OK | Fmi2Res::Warning)))
+        {
+            *self.failure.borrow_mut() = Some(Failure::Call(call, status));
+            dydt.fill(f64::NAN);
+            return;
+        }
+        if let Some((index, &value)) = dx.iter().enumerate().find(|(_, d)| !d.is_finite()) {
+            *self.failure.borrow_mut() = Some(Failure::NonFinite { index, value });
+            dydt.fill(f64::NAN);
+            return;
+        }
+        dydt.copy_from_slice(&dx);
+    }
+}
+
+type Dopri5 = ExplicitRungeKutta<
+    differential_equations::methods::Ordinary,
+    differential_equations::methods::DormandPrince,
+    f64,
+    Vec<f64>,
+    5,
+    7,
+    7,
+>;
+
+impl MeComponent {
+    /// Instantiates `fmu` for Model Exchange as `name`, to be integrated with `tolerances`.
+    pub fn new(
+        fmu: &Fmu,
+        name: &str,
+        logging_on: bool,
+        tolerances: Tolerances,
+    ) -> Result<MeComponent, Error> {
+        let instance =
+            fmu.instantiate_as(crate::instance::Interface::ModelExchange, name, logging_on)?;
+        let (nx, nz) = (fmu.number_of_states(), fmu.number_of_event_indicators());
+        Ok(MeComponent {
+            instance,
+            name: name.to_owned(),
+            nx,
+            completed_step_needed: !fmu.completed_integrator_step_not_needed(),
+            tolerances,
+            mode: Mode::Setup,
+            time: 0.0,
+            x: vec![0.0; nx],
+            nominals: vec![1.0; nx],
+            z: vec![0.0; nz],
+            z_trial: vec![0.0; nz],
+            next_event: None,
+            held_real: Vec::new(),
+            held_int: Vec::new(),
+            held_bool: Vec::new(),
+            last_step: 0.0,
+            counts: Counts::default(),
+        })
+    }
+
+    /// The instance (for calls that need no event handling).
+    pub fn instance(&mut self) -> &mut Instance {
+        &mut self.instance
+    }
+
+    /// The instance name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// What the integration counted since the last `fmi2Reset`.
+    pub fn counts(&self) -> Counts {
+        self.counts
+    }
+
+    /// `fmi2Reset`: back to Instantiated, the counts cleared.
+    pub fn reset(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        self.mode = Mode::Setup;
+        self.counts = Counts::default();
+        self.next_event = None;
+        self.last_step = 0.0;
+        self.held_real.clear();
+        self.held_int.clear();
+        self.held_bool.clear();
+        self.instance.reset()
+    }
+
+    /// `fmi2SetupExperiment`; the start time is the component's time.
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Result<Fmi2Res, Fmi2Error> {
+        self.time = start;
+        self.instance.setup_experiment(tolerance, start, stop)
+    }
+
+    /// `fmi2ExitInitializationMode`, then the event iteration the FMU is left in (FMI 2.0: the
+    /// FMU is in Event Mode after initialization) and Continuous-Time Mode.
+    pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
+        let t = self.time;
+        {
+            let status = self.instance.exit_initialization_mode();
+            self.check(status, "fmi2ExitInitializationMode")
+        }?;
+        self.mode = Mode::Event;
+        self.event_update(t, true)?;
+        Ok(())
+    }
+
+    /// Enters Event Mode before inputs change, when the values differ from those held.
+    fn input_change<T: PartialEq + Copy>(
+        mode: &mut Mode,
+        instance: &mut Instance,
+        held: &mut Vec<T>,
+        values: &[T],
+    ) -> Result<(), Fmi2Error> {
+        if held.as_slice() == values {
+            return Ok(());
+        }
+        if *mode == Mode::Continuous {
+            instance.enter_event_mode()?;
+            *mode = Mode::Event;
+        }
+        held.clear();
+        held.extend_from_slice(values);
+        Ok(())
+    }
+
+    /// `fmi2SetReal`; at a communication point a changed value is an input event.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Res, Fmi2Error> {
+        if self.mode != Mode::Setup {
+            // Compared bit for bit, so that a NaN held twice is no change.
+            let bits = |v: &[f64]| {
+                v.iter()
+                    .map(|x| x.to_bits())
+                    .eq(self.held_real.iter().map(|x| x.to_bits()))
+            };
+            if !bits(values) {
+                if self.mode == Mode::Continuous {
+                    self.instance.enter_event_mode()?;
+                    self.mode = Mode::Event;
+                }
+                self.held_real.clear();
+                self.held_real.extend_from_slice(values);
+            }
+        }
+        self.instance.set_real(vrs, values)
+    }
+
+    /// `fmi2SetInteger`, as [`MeComponent::set_real`].
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<Fmi2Res, Fmi2Error> {
+        if self.mode != Mode::Setup {
+            Self::input_change(
+                &mut self.mode,
+                &mut self.instance,
+                &mut self.held_int,
+                values,
+            )?;
+        }
+        self.instance.set_integer(vrs, values)
+    }
+
+    /// `fmi2SetBoolean`, as [`MeComponent::set_real`].
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<Fmi2Res, Fmi2Error> {
+        if self.mode != Mode::Setup {
+            Self::input_change(
+                &mut self.mode,
+                &mut self.instance,
+                &mut self.held_bool,
+                values,
+            )?;
+        }
+        self.instance.set_boolean(vrs, values)
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        self.instance.terminate()
+    }
+
+    /// Integrates from the communication point `t` to `t + h` (module documentation).
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
+        // The master's communication point is the time (as co-simulation FMUs adopt it).
+        self.time = t;
+        if self.mode == Mode::Event {
+            self.counts.input_events += 1;
+            let before = self.z.clone();
+            self.event_update(t, false)?;
+            if before
+                .iter()
+                .zip(&self.z)
+                .any(|(a, b)| (*a > 0.0) != (*b > 0.0))
+            {
+                self.counts.input_switches += 1;
+            }
+        }
+        let t_end = t + h;
+        while self.time < t_end {
+            let time_event = self.next_event.filter(|&te| te <= t_end);
+            let t_stop = time_event.map_or(t_end, |te| te.max(self.time));
+            match self.integrate(t_stop)? {
+                Stop::Event => self.event_update(self.time, false)?,
+                Stop::End if time_event.is_some() => {
+                    self.counts.time_events += 1;
+                    {
+                        let status = self.instance.enter_event_mode();
+                        self.check(status, "fmi2EnterEventMode")
+                    }?;
+                    self.mode = Mode::Event;
+                    self.event_update(self.time, false)?;
+                }
+                Stop::End => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// The event iteration at `t` from Event Mode, then Continuous-Time Mode; `initial` after
+    /// initialization, when states and nominals are read whatever the FMU reports.
+    fn event_update(&mut self, t: f64, initial: bool) -> Result<(), Error> {
+        let mut info = EventInfo::default();
+        let mut calls = 0;
+        loop {
+            {
+                let status = self.instance.new_discrete_states(&mut info);
+                self.check(status, "fmi2NewDiscreteStates")
+            }?;
+            if info.terminate_simulation {
+                return Err(
+                    self.integration_error(t, "the FMU asked to terminate the simulation".into())
+                );
+            }
+            if !info.new_discrete_states_needed {
+                break;
+            }
+            calls += 1;
+            if calls >= MAX_EVENT_ITERATIONS {
+                return Err(self.integration_error(
+                    t,
+                    format!(
+                        "the event iteration did not end after {MAX_EVENT_ITERATIONS} calls of fmi2NewDiscreteStates"
+                    ),
+                ));
+            }
+        }
+        {
+            let status = self.instance.enter_continuous_time_mode();
+            self.check(status, "fmi2EnterContinuousTimeMode")
+        }?;
+        self.mode = Mode::Continuous;
+        if initial || info.values_changed {
+            let status = self.instance.get_continuous_states(&mut self.x);
+            self.check(status, "fmi2GetContinuousStates")?;
+            if let Some((i, x)) = self.x.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                return Err(self.integration_error(
+                    t,
+                    format!("fmi2GetContinuousStates gave state {i} = {x}"),
+                ));
+            }
+        }
+        if initial || info.nominals_changed {
+            let status = self.instance.get_nominals(&mut self.nominals);
+            self.check(status, "fmi2GetNominalsOfContinuousStates")?;
+            for n in &mut self.nominals {
+                // FMI 2.0 makes nominals positive; another value is taken as 1.
+                if !(n.is_finite() && *n > 0.0) {
+                    *n = 1.0;
+                }
+            }
+        }
+        self.next_event = info.next_event_time;
+        let status = self.instance.get_event_indicators(&mut self.z);
+        self.check(status, "fmi2GetEventIndicators")?;
+        Ok(())
+    }
+
+    /// Integrates from the component's time to `t_stop`, or to the first state or step event
+    /// before it. On return the FMU and the component hold the time and states reached.
+    fn integrate(&mut self, t_stop: f64) -> Result<Stop, Error> {
+        let t0 = self.time;
+        // A rest of the interval below the resolution of t (a time event a few ulp before the
+        // communication point) is no integration step: the time moves, the states do not.
+        if t_stop - t0 <= 4.0 * f64::EPSILON * t0.abs().max(1.0) {
+            self.time = t_stop;
+            return self.set_time_and_states(t_stop).map(|_| Stop::End);
+        }
+        let y0 = self.state_vector();
+        let atol: Vec<f64> = if self.nx == 0 {
+            vec![self.tolerances.atol]
+        } else {
+            self.nominals
+                .iter()
+                .map(|n| self.tolerances.atol * n)
+                .collect()
+        };
+        let mut solver: Dopri5 = ExplicitRungeKutta::dopri5()
+            .rtol(self.tolerances.rtol)
+            .atol(Tolerance::Vector(atol))
+            .max_steps(usize::MAX);
+        if let Some(h_max) = self.tolerances.max_step {
+            solver = solver.h_max(h_max);
+        }
+        if self.last_step > 0.0 {
+            solver.h0 = self.last_step.min(t_stop - t0);
+        }
+        let nx = self.nx;
+        let rhs = Rhs {
+            instance: RefCell::new(&mut self.instance),
+            nx,
+            x: RefCell::new(vec![0.0; nx]),
+            dx: RefCell::new(vec![0.0; nx]),
+            failure: RefCell::new(None),
+            evaluations: Cell::new(0),
+        };
+        let outcome = drive(
+            &mut solver,
+            &rhs,
+            t0,
+            t_stop,
+            &y0,
+            &mut self.z,
+            &mut self.z_trial,
+            self.completed_step_needed,
+        );
+        self.counts.derivatives += rhs.evaluations.get();
+        let failure = rhs.failure.take();
+        drop(rhs);
+        if let Some(failure) = failure {
+            let t = solver.t();
+            return Err(match failure {
+                Failure::Call(call, status) => crate::master::failure(status, &self.name, call, t),
+                Failure::NonFinite { index, value } => self.integration_error(
+                    t,
+                    format!("fmi2GetDerivatives gave derivative {index} = {value}"),
+                ),
+            });
+        }
+        let reached = match outcome {
+            Ok(reached) => reached,
+            Err(DriveError::Fmi(call, status, t)) => {
+                return Err(crate::master::failure(status, &self.name, call, t));
+            }
+            Err(DriveError::Solver(message, t)) => return Err(self.integration_error(t, message)),
+            Err(DriveError::Terminate(t)) => {
+                return Err(self.integration_error(
+                    t,
+                    "the FMU asked to terminate the simulation in fmi2CompletedIntegratorStep"
+                        .into(),
+                ));
+            }
+        };
+        self.counts.steps += reached.steps;
+        if reached.steps > 0 {
+            self.last_step = reached.last_step;
+        }
+        self.time = reached.time;
+        if nx > 0 {
+            self.x.copy_from_slice(&reached.y);
+        }
+        match reached.event {
+            Some(EventKind::State) => {
+                self.counts.state_events += 1;
+            }
+            Some(EventKind::Step) => {
+                self.counts.step_events += 1;
+            }
+            None => return Ok(Stop::End),
+        }
+        {
+            let status = self.instance.enter_event_mode();
+            self.check(status, "fmi2EnterEventMode")
+        }?;
+        self.mode = Mode::Event;
+        Ok(Stop::Event)
+    }
+
+    /// `fmi2SetTime(t)` and the component's states.
+    fn set_time_and_states(&mut self, t: f64) -> Result<(), Error> {
+        {
+            let status = self.instance.set_time(t);
+            self.check(status, "fmi2SetTime")
+        }?;
+        if self.nx > 0 {
+            let status = self.instance.set_continuous_states(&self.x);
+            self.check(status, "fmi2SetContinuousStates")?;
+        }
+        Ok(())
+    }
+
+    /// The solver's state: the FMU's states, or one constant dummy state for an FMU without
+    /// states (whose event indicators and time events still need the time stepped).
+    fn state_vector(&self) -> Vec<f64> {
+        if self.nx == 0 {
+            vec![0.0]
+        } else {
+            self.x.clone()
+        }
+    }
+
+    fn check(&self, status: Result<Fmi2Res, Fmi2Error>, call: &'static str) -> Result<(), Error> {
+        crate::master::check(status, &self.name, call, self.time)
+    }
+
+    fn integration_error(&self, time: f64, message: String) -> Error {
+        Error::Integration {
+            instance: self.name.clone(),
+            time,
+            message,
+        }
+    }
+}
+
+enum EventKind {
+    State,
+    Step,
+}
+
+/// Where [`drive`] stopped.
+struct Reached {
+    time: f64,
+    y: Vec<f64>,
+    event: Option<EventKind>,
+    steps: u64,
+    last_step: f64,
+}
+
+enum DriveError {
+    Fmi(&'static str, Result<Fmi2Res, Fmi2Error>, f64),
+    Solver(String, f64),
+    Terminate(f64),
+}
+
+/// Steps `solver` from `t0` to `t_stop` on `rhs`, checking the event indicators `z` (those at
+/// `t0` on entry, those at the time reached on return) after every accepted step.
+#[allow(clippy::too_many_arguments)]
+fn drive(
+    solver: &mut Dopri5,
+    rhs: &Rhs,
+    t0: f64,
+    t_stop: f64,
+    y0: &Vec<f64>,
+    z: &mut [f64],
+    z_trial: &mut [f64],
+    completed_step_needed: bool,
+) -> Result<Reached, DriveError> {
+    let solver_error = |e: differential_equations::error::Error<f64, Vec<f64>>, t| {
+        DriveError::Solver(format!("the integrator stopped: {e:?}"), t)
+    };
+    solver
+        .init(rhs, t0, t_stop, y0)
+        .map_err(|e| solver_error(e, t0))?;
+    let mut steps = 0;
+    let mut last_step;
+    for _ in 0..MAX_STEPS_PER_INTERVAL {
+        let t = solver.t();
+        if t + solver.h() > t_stop {
+            solver.set_h(t_stop - t);
+        }
+        let result = solver.step(rhs);
+        if rhs.failure.borrow().is_some() {
+            return Err(DriveError::Solver(String::new(), solver.t()));
+        }
+        result.map_err(|e| solver_error(e, t))?;
+        if matches!(solver.status(), Status::RejectedStep) {
+            continue;
+        }
+        steps += 1;
+        let (t_prev, mut t_new) = (solver.t_prev(), solver.t());
+        last_step = t_new - t_prev;
+        // The last step ends on t_stop exactly, not a rounding of it away.
+        if (t_stop - t_new).abs() <= 4.0 * f64::EPSILON * t_stop.abs().max(1.0) {
+            t_new = t_stop;
+        }
+        let y_new = solver.y().clone();
+        let mut instance = rhs.instance.borrow_mut();
+        evaluate(&mut instance, rhs.nx, t_new, &y_new, z_trial)?;
+        if crossed(z, z_trial) {
+            // Bisection on the interpolant: `lo` keeps the domains of `z`, `hi` has a change.
+            let (mut lo, mut hi) = (t_prev, t_new);
+            let mut y_hi = y_new;
+            while hi - lo > EVENT_TIME_TOLERANCE {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                let y_mid = solver.interpolate(mid).map_err(|e| solver_error(e, mid))?;
+                evaluate(&mut instance, rhs.nx, mid, &y_mid, z_trial)?;
+                if crossed(z, z_trial) {
+                    hi = mid;
+                    y_hi = y_mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            evaluate(&mut instance, rhs.nx, hi, &y_hi, z)?;
+            if completed_step_needed {
+                completed(&mut instance, hi)?;
+            }
+            return Ok(Reached {
+                time: hi,
+                y: y_hi,
+                event: Some(EventKind::State),
+                steps,
+                last_step,
+            });
+        }
+        z.copy_from_slice(z_trial);
+        let step_event = completed_step_needed && completed(&mut instance, t_new)?;
+        if step_event || t_new >= t_stop {
+            return Ok(Reached {
+                time: t_new,
+                y: y_new,
+                event: step_event.then_some(EventKind::Step),
+                steps,
+                last_step,
+            });
+        }
+    }
+    Err(DriveError::Solver(
+        format!("more than {MAX_STEPS_PER_INTERVAL} integrator steps in one communication step"),
+        solver.t(),
+    ))
+}
+
+/// Whether some indicator changed between `z > 0` and `z <= 0` from `before` to `after`.
+fn crossed(before: &[f64], after: &[f64]) -> bool {
+    before
+        .iter()
+        .zip(after)
+        .any(|(a, b)| (*a > 0.0) != (*b > 0.0))
+}
+
+/// Sets time `t` and states `y` in the FMU and reads its event indicators into `z`.
+fn evaluate(
+    instance: &mut Instance,
+    nx: usize,
+    t: f64,
+    y: &[f64],
+    z: &mut [f64],
+) -> Result<(), DriveError> {
+    let ok = |call, status: Result<Fmi2Res, Fmi2Error>| match status {
+        Ok(Fmi2Res::OK | Fmi2Res::Warning) => Ok(()),
+        other => Err(DriveError::Fmi(call, other, t)),
+    };
+    ok("fmi2SetTime", instance.set_time(t))?;
+    if nx > 0 {
+        ok("fmi2SetContinuousStates", instance.set_continuous_states(y))?;
+    }
+    if !z.is_empty() {
+        ok("fmi2GetEventIndicators", instance.get_event_indicators(z))?;
+    }
+    Ok(())
+}
+
+/// `fmi2CompletedIntegratorStep` at `t`: whether the FMU asks for Event Mode.
+fn completed(instance: &mut Instance, t: f64) -> Result<bool, DriveError> {
+    match instance.completed_integrator_step() {
+        Ok((_, true)) => Err(DriveError::Terminate(t)),
+        Ok((enter, false)) => Ok(enter),
+        Err(e) => Err(DriveError::Fmi("fmi2CompletedIntegratorStep", Err(e), t)),
+    }
+}
