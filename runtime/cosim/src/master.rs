@@ -425,14 +425,9 @@ impl<'f> System<'f> {
             drop(reused);
             for comp in &self.comps {
                 instances.push(match comp.tolerances {
-                    Some(tolerances) if comp.interface == Interface::ModelExchange => {
-                        Unit::Me(Box::new(MeComponent::new(
-                            comp.fmu,
-                            &comp.name,
-                            comp.logging,
-                            tolerances,
-                        )?))
-                    }
+                    Some(tolerances) if comp.interface == Interface::ModelExchange => Unit::Me(
+                        MeComponent::new(comp.fmu, &comp.name, comp.logging, tolerances)?,
+                    ),
                     _ => Unit::Cs(comp.fmu.instantiate(&comp.name, comp.logging)?),
                 });
             }
@@ -591,10 +586,12 @@ impl Instances<'_> {
 
 /// An instance as the master drives it: a co-simulation FMU, or a Model Exchange FMU with its
 /// integrator, which takes the same calls.
+// Both variants hold an FMI binding (about 1.5 kB); units live in a vector made once per run.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 enum Unit {
     Cs(Instance),
-    Me(Box<MeComponent>),
+    Me(MeComponent),
 }
 
 impl Unit {

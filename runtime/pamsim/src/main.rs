@@ -437,6 +437,18 @@ fn run(
             m.samples
         );
     }
+    for (name, c) in &summary.model_exchange {
+        say!(
+            "  {name} (Model Exchange): {} state events, {} time events, {} step events, {} input events ({} with a switch), {} integrator steps, {} derivative evaluations",
+            c.state_events,
+            c.time_events,
+            c.step_events,
+            c.input_events,
+            c.input_switches,
+            c.steps,
+            c.derivatives
+        );
+    }
     if let Some(path) = out {
         say!(
             "  wrote {} ({} rows)",

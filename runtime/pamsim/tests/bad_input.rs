@@ -147,8 +147,10 @@ fn model_description_not_fmi_2() {
     );
 }
 
+/// A Model Exchange FMU whose binary lacks the Model Exchange functions (Decay's binary is
+/// co-simulation only).
 #[test]
-fn model_description_without_co_simulation() {
+fn model_exchange_fmu_without_its_functions() {
     let dir = tempfile::tempdir().unwrap();
     let lib = std::fs::read(decay_library()).unwrap();
     let xml = DECAY_XML.replace(
@@ -168,7 +170,7 @@ fn model_description_without_co_simulation() {
     assert_eq!(
         line,
         format!(
-            "error: {}: the FMU has no co-simulation interface (no <CoSimulation> element)",
+            "error: {}: the binary does not export fmi2EnterEventMode",
             fmu.display()
         )
     );

@@ -177,7 +177,7 @@ struct Rhs<'a> {
 #[derive(Debug)]
 enum Failure {
     Call(&'static str, Result<Fmi2Res, Fmi2Error>),
-    NonFinite { index: usize, value: f64 },
+    NonFinite { index: usize, value: f64, t: f64 },
 }
 
 impl ODE<f64, Vec<f64>> for Rhs<'_> {
@@ -213,7 +213,7 @@ impl ODE<f64, Vec<f64>> for Rhs<'_> {
             return;
         }
         if let Some((index, &value)) = dx.iter().enumerate().find(|(_, d)| !d.is_finite()) {
-            *self.failure.borrow_mut() = Some(Failure::NonFinite { index, value });
+            *self.failure.borrow_mut() = Some(Failure::NonFinite { index, value, t });
             dydt.fill(f64::NAN);
             return;
         }
@@ -536,7 +536,7 @@ impl MeComponent {
             let t = solver.t();
             return Err(match failure {
                 Failure::Call(call, status) => crate::master::failure(status, &self.name, call, t),
-                Failure::NonFinite { index, value } => self.integration_error(
+                Failure::NonFinite { index, value, t } => self.integration_error(
                     t,
                     format!("fmi2GetDerivatives gave derivative {index} = {value}"),
                 ),

@@ -32,11 +32,39 @@ fn compile_decay(identifier: &str, gain: f64) -> PathBuf {
 /// `decay.c` compiled with the extra compiler arguments `defines` (`-DLOG_STATUS=5`,
 /// `-DMARKER="..."`) into `<identifier>.so`, in a folder of its own.
 pub fn decay_library_with(identifier: &str, defines: &[String]) -> PathBuf {
+    c_library("decay.c", DECAY_C, identifier, defines)
+}
+
+/// Source of the Model Exchange test FMU `Ball` (a bouncing ball with a timed kick).
+pub const BALL_C: &str = include_str!("../data/ball.c");
+/// Model description of `Ball`.
+pub const BALL_XML: &str = include_str!("../data/ball.xml");
+
+/// `ball.c` compiled with the extra compiler arguments `defines` into `<identifier>.so`.
+pub fn ball_library_with(identifier: &str, defines: &[String]) -> PathBuf {
+    c_library("ball.c", BALL_C, identifier, defines)
+}
+
+/// A `Ball.fmu` in `dir` named `name`, with the model description `xml` and `ball.c` compiled
+/// with `defines`.
+pub fn ball_fmu_with(dir: &Path, name: &str, xml: &str, defines: &[String]) -> PathBuf {
+    let tag: String = defines
+        .iter()
+        .flat_map(|d| d.chars())
+        .filter(char::is_ascii_alphanumeric)
+        .collect();
+    let lib = std::fs::read(ball_library_with(&format!("Ball{tag}"), defines)).unwrap();
+    decay_fmu_with(dir, name, xml, "binaries/linux64/Ball.so", &lib)
+}
+
+/// The C source `source` (file name `file`) compiled with the extra compiler arguments
+/// `defines` into `<identifier>.so`, in a folder of its own.
+fn c_library(file: &str, source: &str, identifier: &str, defines: &[String]) -> PathBuf {
     let dir =
         Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{identifier}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let src = dir.join("decay.c");
-    std::fs::write(&src, DECAY_C).unwrap();
+    let src = dir.join(file);
+    std::fs::write(&src, source).unwrap();
     let lib = dir.join(format!("{identifier}.so"));
     let target = format!("{}-unknown-linux-gnu", std::env::consts::ARCH);
     let compiler = cc::Build::new()
@@ -62,7 +90,7 @@ pub fn decay_library_with(identifier: &str, defines: &[String]) -> PathBuf {
         .arg(&src)
         .status()
         .expect("the C compiler starts");
-    assert!(status.success(), "decay.c compiles");
+    assert!(status.success(), "{file} compiles");
     lib
 }
 

@@ -1,0 +1,236 @@
+//! pamsim's Model Exchange path against an FMU that is not ours: `Ball`, written in C in
+//! `runtime/cosim/tests/data/ball.c` (a ball bouncing with restitution e, kicked upwards at a
+//! time event), compiled at test time, against its closed-form solution; and bad Model Exchange
+//! FMUs and settings, refused with one line.
+
+#![forbid(unsafe_code)]
+
+mod common;
+
+use std::path::Path;
+
+use common::{BALL_XML, ball_fmu_with, pamsim, read_csv};
+
+const G: f64 = 9.81;
+const E: f64 = 0.7;
+const H0: f64 = 1.0;
+/// Kick time: between communication points (step 0.01 s), so it is a time event inside a step.
+const T_KICK: f64 = 1.234;
+const DV: f64 = 2.0;
+const STOP: f64 = 2.0;
+const STEP: f64 = 0.01;
+
+fn scenario(dir: &Path, extra: &str) -> std::path::PathBuf {
+    let text = format!(
+        r#"
+stop = {STOP}
+step = {STEP}
+record = ["ball.h", "ball.v", "ball.bounces"]
+
+[[component]]
+name = "ball"
+fmu = "Ball.fmu"
+parameters = {{ g = {G}, e = {E}, h0 = {H0}, t_kick = {T_KICK}, dv = {DV} }}
+{extra}
+"#
+    );
+    let path = dir.join("ball.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The exact trajectory: ballistic arcs h = h_a + v_a s - g s^2 / 2 between events, the bounce
+/// times the positive roots of that quadratic. Returns (h, v, bounces) at `t`, and the bounce
+/// times up to `t`.
+fn exact(t: f64) -> ((f64, f64, u32), Vec<f64>) {
+    let (mut ta, mut ha, mut va) = (0.0_f64, H0, 0.0_f64);
+    let mut kicked = false;
+    let mut bounces = Vec::new();
+    loop {
+        let bounce = ta + (va + (va * va + 2.0 * G * ha).sqrt()) / G;
+        let kick = if kicked { f64::INFINITY } else { T_KICK };
+        let next = bounce.min(kick);
+        if next > t {
+            let s = t - ta;
+            let n = bounces.len() as u32;
+            return ((ha + va * s - 0.5 * G * s * s, va - G * s, n), bounces);
+        }
+        let s = next - ta;
+        let v = va - G * s;
+        if kick < bounce {
+            (ta, ha, va) = (next, ha + va * s - 0.5 * G * s * s, v + DV);
+            kicked = true;
+        } else {
+            (ta, ha, va) = (next, 0.0, -E * v);
+            bounces.push(next);
+        }
+    }
+}
+
+#[test]
+fn bouncing_ball_with_a_kick_matches_its_closed_form() {
+    let dir = tempfile::tempdir().unwrap();
+    ball_fmu_with(dir.path(), "Ball.fmu", BALL_XML, &[]);
+    let toml = scenario(dir.path(), "rtol = 1e-10\natol = 1e-12");
+    let csv = dir.path().join("out.csv");
+    let out = pamsim(&[
+        "run".as_ref(),
+        toml.as_os_str(),
+        "--out".as_ref(),
+        csv.as_os_str(),
+    ]);
+    assert_eq!(out.code, 0, "stderr: {}", out.stderr);
+    let (header, rows) = read_csv(&csv);
+    assert_eq!(header, ["time", "ball.h", "ball.v", "ball.bounces"]);
+    assert_eq!(rows.len(), 201);
+    let (_, bounce_times) = exact(STOP);
+    // Between events h is a quadratic in t, which DOPRI5 (order 5) and its dense output
+    // reproduce up to rounding; what is left is the location of each bounce, to
+    // EVENT_TIME_TOLERANCE = 1e-12 s: a bounce late by d moves v by (1 + e) g d and h by that
+    // times the rest of the run (< 2 s). Over the bounces of the run that is below
+    // n (1 + e) g 1e-12 (1 + 2) ~ 3e-10; 1e-9 m (m/s) leaves room for the rounding of 200 steps.
+    let bound = 1e-9;
+    let mut worst: f64 = 0.0;
+    for row in &rows {
+        let ((h, v, n), _) = exact(row[0]);
+        // A bounce within the tolerance of a communication point may be on either side of it.
+        let near_bounce = bounce_times.iter().any(|b| (b - row[0]).abs() < 1e-9);
+        if near_bounce {
+            continue;
+        }
+        assert!(
+            (row[1] - h).abs() <= bound,
+            "h at t = {}: {} vs {h}",
+            row[0],
+            row[1]
+        );
+        assert!(
+            (row[2] - v).abs() <= bound,
+            "v at t = {}: {} vs {v}",
+            row[0],
+            row[2]
+        );
+        assert_eq!(row[3], f64::from(n), "bounces at t = {}", row[0]);
+        worst = worst.max((row[1] - h).abs()).max((row[2] - v).abs());
+    }
+    // The run's counts: every bounce a state event, the kick the one time event.
+    let counts = format!(
+        "ball (Model Exchange): {} state events, 1 time events, 0 step events, 0 input events",
+        bounce_times.len()
+    );
+    assert!(
+        out.stdout.contains(&counts),
+        "{}\nexpected: {counts}",
+        out.stdout
+    );
+    assert!(
+        bounce_times.len() >= 3,
+        "the run bounces {} times",
+        bounce_times.len()
+    );
+    println!(
+        "ball: {} bounces, 1 kick, max |error| of h and v {worst:.1e} (bound {bound:.0e})",
+        bounce_times.len()
+    );
+}
+
+/// Runs pamsim on `scenario` and returns its one-line error, checking the exit code (the
+/// lines before it are what the FMU logged).
+fn one_line_error(scenario: &Path, code: i32) -> String {
+    let out = pamsim(&["run".as_ref(), scenario.as_os_str()]);
+    assert_eq!(
+        out.code, code,
+        "stdout: {}\nstderr: {}",
+        out.stdout, out.stderr
+    );
+    assert!(!out.stderr.contains("panicked"), "{}", out.stderr);
+    let errors: Vec<&str> = out
+        .stderr
+        .lines()
+        .filter(|l| l.starts_with("error: "))
+        .collect();
+    assert_eq!(errors.len(), 1, "one error line: {}", out.stderr);
+    errors[0].to_owned()
+}
+
+#[test]
+fn nan_derivative_stops_the_run_with_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    ball_fmu_with(
+        dir.path(),
+        "Ball.fmu",
+        BALL_XML,
+        &["-DNAN_AFTER=0.5".into()],
+    );
+    let line = one_line_error(&scenario(dir.path(), ""), 1);
+    assert!(
+        line.contains("ball: Model Exchange integration failed at t = 0.5")
+            && line.contains("fmi2GetDerivatives gave derivative 1 = NaN"),
+        "{line}"
+    );
+}
+
+#[test]
+fn wrong_number_of_event_indicators_is_the_fmus_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let xml = BALL_XML.replace(
+        "numberOfEventIndicators=\"1\"",
+        "numberOfEventIndicators=\"2\"",
+    );
+    assert_ne!(xml, BALL_XML);
+    ball_fmu_with(dir.path(), "Ball.fmu", &xml, &[]);
+    let line = one_line_error(&scenario(dir.path(), ""), 1);
+    assert!(
+        line.contains("ball: fmi2GetEventIndicators returned fmi2Error at t = 0 s")
+            && line.contains("the FMU has 1 event indicator"),
+        "{line}"
+    );
+}
+
+#[test]
+fn derivatives_that_name_no_state_are_refused_at_load() {
+    let dir = tempfile::tempdir().unwrap();
+    let xml = BALL_XML.replace("derivative=\"3\"", "");
+    let fmu = ball_fmu_with(dir.path(), "Ball.fmu", &xml, &[]);
+    let line = one_line_error(&scenario(dir.path(), ""), 2);
+    assert_eq!(
+        line,
+        format!(
+            "error: {}: invalid modelDescription.xml: ModelStructure/Derivatives: Unknown index 4 has no derivative attribute",
+            fmu.display()
+        )
+    );
+}
+
+#[test]
+fn bad_interface_and_tolerances_are_one_line_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    ball_fmu_with(dir.path(), "Ball.fmu", BALL_XML, &[]);
+    let cases = [
+        (
+            "interface = \"cs\"",
+            "component 'ball': Ball.fmu has no co-simulation (<CoSimulation>) interface",
+        ),
+        (
+            "rtol = -1e-6",
+            "component 'ball': rtol must be positive and finite, got -0.000001",
+        ),
+        (
+            "atol = 0.0",
+            "component 'ball': atol must be positive and finite, got 0",
+        ),
+        (
+            "max_step = nan",
+            "component 'ball': max_step must be positive and finite, got NaN",
+        ),
+        (
+            "interface = \"xx\"",
+            "unknown variant `xx`, expected `cs` or `me`",
+        ),
+    ];
+    for (extra, expected) in cases {
+        let toml = scenario(dir.path(), extra);
+        let line = one_line_error(&toml, 2);
+        assert!(line.contains(expected), "{extra}: {line}");
+    }
+}
