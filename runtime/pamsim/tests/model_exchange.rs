@@ -234,3 +234,25 @@ fn bad_interface_and_tolerances_are_one_line_errors() {
         assert!(line.contains(expected), "{extra}: {line}");
     }
 }
+
+#[test]
+fn a_model_exchange_component_is_not_written_as_ssp() {
+    let dir = tempfile::tempdir().unwrap();
+    ball_fmu_with(dir.path(), "Ball.fmu", BALL_XML, &[]);
+    let toml = scenario(dir.path(), "");
+    let ssp = dir.path().join("ball.ssp");
+    let out = pamsim(&[
+        "ssp".as_ref(),
+        toml.as_os_str(),
+        "--out".as_ref(),
+        ssp.as_os_str(),
+    ]);
+    assert_eq!(out.code, 2, "stderr: {}", out.stderr);
+    assert!(
+        out.stderr
+            .contains("component \"ball\" as Model Exchange is not supported by pamsim"),
+        "{}",
+        out.stderr
+    );
+    assert!(!ssp.exists(), "no archive written");
+}

@@ -54,6 +54,19 @@ pub fn write(
         problem: Box::new(problem),
     };
     let resources = resource_names(scenario, fmus)?;
+    // The SSD writes every component as co-simulation; a Model Exchange one would change
+    // meaning on the way.
+    for (c, (index, _)) in scenario.components.iter().zip(&resources) {
+        let fmu = &fmus[*index].1;
+        if c.interface.unwrap_or_else(|| fmu.default_interface())
+            == crate::instance::Interface::ModelExchange
+        {
+            return Err(fail(SspProblem::Unsupported {
+                file: "SystemStructure.ssd".into(),
+                what: format!("component \"{}\" as Model Exchange", c.name),
+            }));
+        }
+    }
     let fmu_of = |component: &str| {
         scenario
             .components
