@@ -99,3 +99,38 @@ fn allocations_do_not_grow_with_the_number_of_steps() {
     csv.finish().unwrap();
     assert_eq!(short, long, "10 vs 10 000 steps recorded to CSV");
 }
+
+/// Allocations of one run of the Model Exchange ball (`tests/data/ball.c`) for `stop` seconds.
+fn ball_allocations(dir: &Path, stop: f64) -> usize {
+    let text = format!(
+        r#"
+stop = {stop}
+step = 0.001
+record = ["ball.h", "ball.v", "ball.bounces"]
+[[component]]
+name = "ball"
+fmu = "Ball.fmu"
+rtol = 1e-8
+"#
+    );
+    let origin = dir.join("ball.toml");
+    let s = Scenario::parse(&text, &origin, dir).unwrap();
+    let fmus = load_fmus(&s).unwrap();
+    let system = System::build(&s, &origin, fmus.as_slice()).unwrap();
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let summary = system.run(&mut NoRecorder).unwrap();
+    let used = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    assert_eq!(summary.steps, (stop * 1000.0).round() as u64);
+    used
+}
+
+#[test]
+fn model_exchange_steps_and_events_allocate_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    common::ball_fmu_with(dir.path(), "Ball.fmu", common::BALL_XML, &[]);
+    // 10 steps without a bounce against 2000 steps with the bounces until 2 s: integrator
+    // steps, state events and their event iterations allocate nothing.
+    let short = ball_allocations(dir.path(), 0.01);
+    let long = ball_allocations(dir.path(), 2.0);
+    assert_eq!(short, long, "10 vs 2000 steps of the bouncing ball");
+}

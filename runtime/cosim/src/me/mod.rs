@@ -43,6 +43,7 @@ use differential_equations::methods::ExplicitRungeKutta;
 use differential_equations::ode::{ODE, OrdinaryNumericalMethod};
 use differential_equations::status::Status;
 use differential_equations::tolerance::Tolerance;
+use differential_equations::traits::State;
 use fmi::fmi2::{Fmi2Error, Fmi2Res};
 
 use crate::error::Error;
@@ -149,8 +150,10 @@ pub struct MeComponent {
     held_real: Vec<f64>,
     held_int: Vec<i32>,
     held_bool: Vec<i32>,
+    z_before: Vec<f64>,
     last_step: f64,
     counts: Counts,
+    solver: Solver,
 }
 
 /// Why the integration stopped inside a step.
@@ -168,8 +171,6 @@ enum Stop {
 struct Rhs<'a> {
     instance: RefCell<&'a mut Instance>,
     nx: usize,
-    x: RefCell<Vec<f64>>,
-    dx: RefCell<Vec<f64>>,
     failure: RefCell<Option<Failure>>,
     evaluations: Cell<u64>,
 }
@@ -180,29 +181,32 @@ enum Failure {
     NonFinite { index: usize, value: f64, t: f64 },
 }
 
-impl ODE<f64, Vec<f64>> for Rhs<'_> {
-    fn diff(&self, t: f64, y: &Vec<f64>, dydt: &mut Vec<f64>) {
+/// A state vector of the solver: a fixed-size array for the small state counts (no heap on
+/// the hot path), a `Vec` beyond.
+trait Vector: State<f64> + AsRef<[f64]> + AsMut<[f64]> {}
+impl<Y: State<f64> + AsRef<[f64]> + AsMut<[f64]>> Vector for Y {}
+
+impl<Y: Vector> ODE<f64, Y> for Rhs<'_> {
+    fn diff(&self, t: f64, y: &Y, dydt: &mut Y) {
         self.evaluations.set(self.evaluations.get() + 1);
+        let dydt = dydt.as_mut();
         if self.failure.borrow().is_some() {
             dydt.fill(f64::NAN);
             return;
         }
         if self.nx == 0 {
-            // The dummy state of an FMU without states (see `MeComponent::state_vector`).
+            // The dummy state of an FMU without states (see `Integrator`).
             dydt.fill(0.0);
             return;
         }
         let mut instance = self.instance.borrow_mut();
-        let mut x = self.x.borrow_mut();
-        let mut dx = self.dx.borrow_mut();
-        x.copy_from_slice(y);
         let calls = [
             ("fmi2SetTime", instance.set_time(t)),
             (
                 "fmi2SetContinuousStates",
-                instance.set_continuous_states(&x),
+                instance.set_continuous_states(y.as_ref()),
             ),
-            ("fmi2GetDerivatives", instance.get_derivatives(&mut dx)),
+            ("fmi2GetDerivatives", instance.get_derivatives(dydt)),
         ];
         if let Some((call, status)) = calls
             .into_iter()
@@ -212,24 +216,96 @@ impl ODE<f64, Vec<f64>> for Rhs<'_> {
             dydt.fill(f64::NAN);
             return;
         }
-        if let Some((index, &value)) = dx.iter().enumerate().find(|(_, d)| !d.is_finite()) {
+        if let Some((index, &value)) = dydt.iter().enumerate().find(|(_, d)| !d.is_finite()) {
             *self.failure.borrow_mut() = Some(Failure::NonFinite { index, value, t });
             dydt.fill(f64::NAN);
-            return;
         }
-        dydt.copy_from_slice(&dx);
     }
 }
 
-type Dopri5 = ExplicitRungeKutta<
+type Dopri5<Y> = ExplicitRungeKutta<
     differential_equations::methods::Ordinary,
     differential_equations::methods::DormandPrince,
     f64,
-    Vec<f64>,
+    Y,
     5,
     7,
     7,
 >;
+
+/// The solver and its start vector for one state count. An FMU without states gets one
+/// constant dummy state, so that its time events and time-dependent event indicators are
+/// stepped like any other.
+#[derive(Clone)]
+struct Integrator<Y: Vector> {
+    solver: Dopri5<Y>,
+    y0: Y,
+}
+
+impl<Y: Vector> Integrator<Y> {
+    fn new(y0: Y, tolerances: &Tolerances) -> Box<Self> {
+        let mut solver: Dopri5<Y> = ExplicitRungeKutta::dopri5()
+            .rtol(tolerances.rtol)
+            .atol(tolerances.atol)
+            // The solver counts steps over all restarts; the driver bounds them per interval.
+            .max_steps(usize::MAX);
+        if let Some(h_max) = tolerances.max_step {
+            solver = solver.h_max(h_max);
+        }
+        Box::new(Integrator { solver, y0 })
+    }
+}
+
+/// [`Integrator`] for the state count of the FMU.
+#[derive(Clone)]
+enum Solver {
+    S1(Box<Integrator<[f64; 1]>>),
+    S2(Box<Integrator<[f64; 2]>>),
+    S3(Box<Integrator<[f64; 3]>>),
+    S4(Box<Integrator<[f64; 4]>>),
+    Any(Box<Integrator<Vec<f64>>>),
+}
+
+impl std::fmt::Debug for Solver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("DOPRI5")
+    }
+}
+
+/// Evaluates `$body` with `$s` bound to the [`Integrator`] of whatever state count.
+macro_rules! with_integrator {
+    ($solver:expr, $s:ident => $body:expr) => {
+        match $solver {
+            Solver::S1($s) => $body,
+            Solver::S2($s) => $body,
+            Solver::S3($s) => $body,
+            Solver::S4($s) => $body,
+            Solver::Any($s) => $body,
+        }
+    };
+}
+
+impl Solver {
+    fn new(nx: usize, tolerances: &Tolerances) -> Solver {
+        match nx {
+            0 | 1 => Solver::S1(Integrator::new([0.0; 1], tolerances)),
+            2 => Solver::S2(Integrator::new([0.0; 2], tolerances)),
+            3 => Solver::S3(Integrator::new([0.0; 3], tolerances)),
+            4 => Solver::S4(Integrator::new([0.0; 4], tolerances)),
+            _ => Solver::Any(Integrator::new(vec![0.0; nx], tolerances)),
+        }
+    }
+
+    /// Sets the absolute tolerance of each state to `atol` times its nominal.
+    fn set_nominals(&mut self, atol: f64, nominals: &[f64]) {
+        let scaled = if nominals.is_empty() {
+            vec![atol]
+        } else {
+            nominals.iter().map(|n| atol * n).collect()
+        };
+        with_integrator!(self, s => s.solver.atol = Tolerance::Vector(scaled))
+    }
+}
 
 impl MeComponent {
     /// Instantiates `fmu` for Model Exchange as `name`, to be integrated with `tolerances`.
@@ -254,6 +330,8 @@ impl MeComponent {
             nominals: vec![1.0; nx],
             z: vec![0.0; nz],
             z_trial: vec![0.0; nz],
+            z_before: vec![0.0; nz],
+            solver: Solver::new(nx, &tolerances),
             next_event: None,
             held_real: Vec::new(),
             held_int: Vec::new(),
@@ -391,13 +469,9 @@ impl MeComponent {
         self.time = t;
         if self.mode == Mode::Event {
             self.counts.input_events += 1;
-            let before = self.z.clone();
+            self.z_before.copy_from_slice(&self.z);
             self.event_update(t, false)?;
-            if before
-                .iter()
-                .zip(&self.z)
-                .any(|(a, b)| (*a > 0.0) != (*b > 0.0))
-            {
+            if crossed(&self.z_before, &self.z) {
                 self.counts.input_switches += 1;
             }
         }
@@ -474,6 +548,8 @@ impl MeComponent {
                     *n = 1.0;
                 }
             }
+            self.solver
+                .set_nominals(self.tolerances.atol, &self.nominals);
         }
         self.next_event = info.next_event_time;
         let status = self.instance.get_event_indicators(&mut self.z);
@@ -491,49 +567,35 @@ impl MeComponent {
             self.time = t_stop;
             return self.set_time_and_states(t_stop).map(|_| Stop::End);
         }
-        let y0 = self.state_vector();
-        let atol: Vec<f64> = if self.nx == 0 {
-            vec![self.tolerances.atol]
-        } else {
-            self.nominals
-                .iter()
-                .map(|n| self.tolerances.atol * n)
-                .collect()
-        };
-        let mut solver: Dopri5 = ExplicitRungeKutta::dopri5()
-            .rtol(self.tolerances.rtol)
-            .atol(Tolerance::Vector(atol))
-            .max_steps(usize::MAX);
-        if let Some(h_max) = self.tolerances.max_step {
-            solver = solver.h_max(h_max);
-        }
-        if self.last_step > 0.0 {
-            solver.h0 = self.last_step.min(t_stop - t0);
-        }
         let nx = self.nx;
         let rhs = Rhs {
             instance: RefCell::new(&mut self.instance),
             nx,
-            x: RefCell::new(vec![0.0; nx]),
-            dx: RefCell::new(vec![0.0; nx]),
             failure: RefCell::new(None),
             evaluations: Cell::new(0),
         };
-        let outcome = drive(
-            &mut solver,
+        let mut reached = Reached {
+            time: t0,
+            event: None,
+            steps: 0,
+            last_step: self.last_step,
+        };
+        let outcome = with_integrator!(&mut self.solver, s => drive(
+            s,
             &rhs,
             t0,
             t_stop,
-            &y0,
+            &mut self.x,
             &mut self.z,
             &mut self.z_trial,
             self.completed_step_needed,
-        );
+            &mut reached,
+        ));
         self.counts.derivatives += rhs.evaluations.get();
         let failure = rhs.failure.take();
         drop(rhs);
         if let Some(failure) = failure {
-            let t = solver.t();
+            let t = reached.time;
             return Err(match failure {
                 Failure::Call(call, status) => crate::master::failure(status, &self.name, call, t),
                 Failure::NonFinite { index, value, t } => self.integration_error(
@@ -542,8 +604,8 @@ impl MeComponent {
                 ),
             });
         }
-        let reached = match outcome {
-            Ok(reached) => reached,
+        match outcome {
+            Ok(()) => {}
             Err(DriveError::Fmi(call, status, t)) => {
                 return Err(crate::master::failure(status, &self.name, call, t));
             }
@@ -555,15 +617,12 @@ impl MeComponent {
                         .into(),
                 ));
             }
-        };
+        }
         self.counts.steps += reached.steps;
         if reached.steps > 0 {
             self.last_step = reached.last_step;
         }
         self.time = reached.time;
-        if nx > 0 {
-            self.x.copy_from_slice(&reached.y);
-        }
         match reached.event {
             Some(EventKind::State) => {
                 self.counts.state_events += 1;
@@ -594,16 +653,6 @@ impl MeComponent {
         Ok(())
     }
 
-    /// The solver's state: the FMU's states, or one constant dummy state for an FMU without
-    /// states (whose event indicators and time events still need the time stepped).
-    fn state_vector(&self) -> Vec<f64> {
-        if self.nx == 0 {
-            vec![0.0]
-        } else {
-            self.x.clone()
-        }
-    }
-
     fn check(&self, status: Result<Fmi2Res, Fmi2Error>, call: &'static str) -> Result<(), Error> {
         crate::master::check(status, &self.name, call, self.time)
     }
@@ -625,7 +674,6 @@ enum EventKind {
 /// Where [`drive`] stopped.
 struct Reached {
     time: f64,
-    y: Vec<f64>,
     event: Option<EventKind>,
     steps: u64,
     last_step: f64,
@@ -637,90 +685,94 @@ enum DriveError {
     Terminate(f64),
 }
 
-/// Steps `solver` from `t0` to `t_stop` on `rhs`, checking the event indicators `z` (those at
-/// `t0` on entry, those at the time reached on return) after every accepted step.
+/// Steps the integrator from `t0` to `t_stop` on `rhs`, from the states `x` (on return: those
+/// at the time reached), checking the event indicators `z` (those at `t0` on entry, those at
+/// the time reached on return) after every accepted step. `reached` tells where it stopped.
 #[allow(clippy::too_many_arguments)]
-fn drive(
-    solver: &mut Dopri5,
+fn drive<Y: Vector>(
+    integrator: &mut Integrator<Y>,
     rhs: &Rhs,
     t0: f64,
     t_stop: f64,
-    y0: &Vec<f64>,
+    x: &mut [f64],
     z: &mut [f64],
     z_trial: &mut [f64],
     completed_step_needed: bool,
-) -> Result<Reached, DriveError> {
-    let solver_error = |e: differential_equations::error::Error<f64, Vec<f64>>, t| {
+    reached: &mut Reached,
+) -> Result<(), DriveError> {
+    let solver_error = |e: differential_equations::error::Error<f64, Y>, t| {
         DriveError::Solver(format!("the integrator stopped: {e:?}"), t)
     };
+    let Integrator { solver, y0 } = integrator;
+    let nx = x.len();
+    y0.as_mut()[..nx].copy_from_slice(x);
+    if reached.last_step > 0.0 {
+        // The last accepted step size is the first guess of the next interval.
+        solver.h0 = reached.last_step.min(t_stop - t0);
+    }
     solver
         .init(rhs, t0, t_stop, y0)
         .map_err(|e| solver_error(e, t0))?;
-    let mut steps = 0;
-    let mut last_step;
     for _ in 0..MAX_STEPS_PER_INTERVAL {
         let t = solver.t();
+        reached.time = t;
         if t + solver.h() > t_stop {
             solver.set_h(t_stop - t);
         }
         let result = solver.step(rhs);
         if rhs.failure.borrow().is_some() {
-            return Err(DriveError::Solver(String::new(), solver.t()));
+            return Ok(());
         }
         result.map_err(|e| solver_error(e, t))?;
         if matches!(solver.status(), Status::RejectedStep) {
             continue;
         }
-        steps += 1;
+        reached.steps += 1;
         let (t_prev, mut t_new) = (solver.t_prev(), solver.t());
-        last_step = t_new - t_prev;
+        reached.last_step = t_new - t_prev;
         // The last step ends on t_stop exactly, not a rounding of it away.
         if (t_stop - t_new).abs() <= 4.0 * f64::EPSILON * t_stop.abs().max(1.0) {
             t_new = t_stop;
         }
-        let y_new = solver.y().clone();
         let mut instance = rhs.instance.borrow_mut();
-        evaluate(&mut instance, rhs.nx, t_new, &y_new, z_trial)?;
+        let y_new = &solver.y().as_ref()[..nx];
+        evaluate(&mut instance, t_new, y_new, z_trial)?;
         if crossed(z, z_trial) {
             // Bisection on the interpolant: `lo` keeps the domains of `z`, `hi` has a change.
             let (mut lo, mut hi) = (t_prev, t_new);
-            let mut y_hi = y_new;
+            x.copy_from_slice(y_new);
             while hi - lo > EVENT_TIME_TOLERANCE {
                 let mid = 0.5 * (lo + hi);
                 if mid <= lo || mid >= hi {
                     break;
                 }
                 let y_mid = solver.interpolate(mid).map_err(|e| solver_error(e, mid))?;
-                evaluate(&mut instance, rhs.nx, mid, &y_mid, z_trial)?;
+                evaluate(&mut instance, mid, &y_mid.as_ref()[..nx], z_trial)?;
                 if crossed(z, z_trial) {
                     hi = mid;
-                    y_hi = y_mid;
+                    x.copy_from_slice(&y_mid.as_ref()[..nx]);
                 } else {
                     lo = mid;
                 }
             }
-            evaluate(&mut instance, rhs.nx, hi, &y_hi, z)?;
+            evaluate(&mut instance, hi, x, z)?;
             if completed_step_needed {
                 completed(&mut instance, hi)?;
             }
-            return Ok(Reached {
-                time: hi,
-                y: y_hi,
-                event: Some(EventKind::State),
-                steps,
-                last_step,
-            });
+            reached.time = hi;
+            reached.event = Some(EventKind::State);
+            return Ok(());
         }
+        x.copy_from_slice(y_new);
         z.copy_from_slice(z_trial);
+        reached.time = t_new;
         let step_event = completed_step_needed && completed(&mut instance, t_new)?;
-        if step_event || t_new >= t_stop {
-            return Ok(Reached {
-                time: t_new,
-                y: y_new,
-                event: step_event.then_some(EventKind::Step),
-                steps,
-                last_step,
-            });
+        if step_event {
+            reached.event = Some(EventKind::Step);
+            return Ok(());
+        }
+        if t_new >= t_stop {
+            return Ok(());
         }
     }
     Err(DriveError::Solver(
@@ -738,19 +790,13 @@ fn crossed(before: &[f64], after: &[f64]) -> bool {
 }
 
 /// Sets time `t` and states `y` in the FMU and reads its event indicators into `z`.
-fn evaluate(
-    instance: &mut Instance,
-    nx: usize,
-    t: f64,
-    y: &[f64],
-    z: &mut [f64],
-) -> Result<(), DriveError> {
+fn evaluate(instance: &mut Instance, t: f64, y: &[f64], z: &mut [f64]) -> Result<(), DriveError> {
     let ok = |call, status: Result<Fmi2Res, Fmi2Error>| match status {
         Ok(Fmi2Res::OK | Fmi2Res::Warning) => Ok(()),
         other => Err(DriveError::Fmi(call, other, t)),
     };
     ok("fmi2SetTime", instance.set_time(t))?;
-    if nx > 0 {
+    if !y.is_empty() {
         ok("fmi2SetContinuousStates", instance.set_continuous_states(y))?;
     }
     if !z.is_empty() {

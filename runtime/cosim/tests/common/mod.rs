@@ -53,7 +53,10 @@ pub fn ball_fmu_with(dir: &Path, name: &str, xml: &str, defines: &[String]) -> P
         .flat_map(|d| d.chars())
         .filter(char::is_ascii_alphanumeric)
         .collect();
-    let lib = std::fs::read(ball_library_with(&format!("Ball{tag}"), defines)).unwrap();
+    // Tests run in parallel threads: each compiles into a folder of its own.
+    static BUILDS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let build = BUILDS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let lib = std::fs::read(ball_library_with(&format!("Ball{tag}_{build}"), defines)).unwrap();
     decay_fmu_with(dir, name, xml, "binaries/linux64/Ball.so", &lib)
 }
 
