@@ -40,15 +40,23 @@ pub enum FmuProblem {
     /// `modelDescription.xml` is not well-formed or misses required content.
     #[error("invalid modelDescription.xml: {0}")]
     BadModelDescription(String),
-    /// The model description declares another FMI version.
-    #[error("fmiVersion is \"{0}\", not FMI 2.0")]
-    NotFmi2(String),
-    /// The model description has neither a `<CoSimulation>` nor a `<ModelExchange>` element.
+    /// The model description declares an FMI version other than 2.0 and 3.0.
+    #[error("fmiVersion is \"{0}\", not FMI 2.0 or 3.0")]
+    UnsupportedVersion(String),
+    /// An FMI 3.0 FMU whose outputs depend on its inputs at the same instant but that has no
+    /// Event Mode, where alone FMI 3.0 lets an importer get after a set.
     #[error(
-        "the FMU has no co-simulation or Model Exchange interface (no <CoSimulation> or <ModelExchange> element)"
+        "outputs depend directly on inputs (ModelStructure), but without hasEventMode=\"true\" \
+         FMI 3.0 allows no get after a set at one communication point"
+    )]
+    FeedthroughWithoutEventMode,
+    /// The model description has no interface this library imports: no `<CoSimulation>`, and
+    /// for FMI 2.0 no `<ModelExchange>` either.
+    #[error(
+        "the FMU has no co-simulation interface (no <CoSimulation> element) and no FMI 2.0 Model Exchange interface"
     )]
     NoCoSimulation,
-    /// A scenario asks for an interface the FMU does not declare.
+    /// An interface the FMU does not declare was asked for.
     #[error("the FMU has no {} interface", interface_name(*.0))]
     NoInterface(crate::instance::Interface),
     /// No binary for the platform this runtime runs on.
@@ -73,12 +81,20 @@ pub enum FmuProblem {
         /// The dynamic loader's message.
         reason: String,
     },
-    /// The binary lacks a function of the FMI 2.0 API that every FMU must export.
+    /// The binary lacks a function of the FMI 2.0 or 3.0 API that every co-simulation FMU
+    /// must export.
     #[error("the binary does not export {0}")]
     MissingFunction(&'static str),
-    /// `fmi2Instantiate` returned NULL.
-    #[error("fmi2Instantiate of instance '{0}' failed")]
-    Instantiate(String),
+    /// `fmi2Instantiate` or `fmi3InstantiateCoSimulation` returned NULL.
+    #[error("{call} of instance '{instance}' failed{message}")]
+    Instantiate {
+        /// The function called.
+        call: &'static str,
+        /// The instance name.
+        instance: String,
+        /// `": "` and what the FMU logged for it, or nothing.
+        message: String,
+    },
     /// The archive or folder breaks a rule of extraction: a name that leaves the folder, a
     /// symbolic link or other non-regular file, or a size past the limits of [`crate::archive`].
     #[error("refused: {0}")]
@@ -260,17 +276,6 @@ pub enum Error {
         /// What the FMU logged for it, or a note that it logged nothing.
         message: String,
     },
-    /// The integration of a Model Exchange FMU failed (a non-finite derivative, an endless
-    /// event iteration, a step size that collapsed, a request to terminate).
-    #[error("{instance}: Model Exchange integration failed at t = {time} s: {message}")]
-    Integration {
-        /// Instance name.
-        instance: String,
-        /// Time reached [s].
-        time: f64,
-        /// What went wrong.
-        message: String,
-    },
 }
 
 impl Error {
@@ -301,7 +306,7 @@ impl Error {
     /// Process exit code: 1 for a failed simulation, 2 for bad input.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Simulation { .. } | Error::Integration { .. } => 1,
+            Error::Simulation { .. } => 1,
             _ => 2,
         }
     }

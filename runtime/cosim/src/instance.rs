@@ -1,5 +1,4 @@
-//! FMI 2.0 instances (co-simulation or Model Exchange) created with this library's own callback
-//! functions.
+//! FMI 2.0 co-simulation instances created with this library's own callback functions.
 //!
 //! The `fmi` crate's instances hand every FMU a logger that aborts the host when an FMU logs
 //! with the status `fmi2Pending` or a number outside `fmi2Status` (its Rust callback panics
@@ -8,15 +7,16 @@
 //! formats the message and gives it to [`fmi_cosim_log`]: any status is accepted, and the message
 //! reaches the `log` facade as the `fmi` crate's would (target: the instance name, module path
 //! [`FMU_MODULE`]), so [`crate::logging`] shows and keeps it. Every call that returns a status
-//! maps a number outside the enum to [`Fmi2Error::Fatal`] instead of panicking.
+//! maps a number outside the enum to a [`Failed`] that says so instead of panicking.
 //!
-//! This module and the loader's `dlopen` are the library's only FFI.
+//! This module, [`crate::instance3`] and the loader's `dlopen` are the library's only FFI.
 
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use fmi::fmi2::binding::{self, Fmi2Binding};
-use fmi::fmi2::{Fmi2Error, Fmi2Res};
+
+use crate::component::{Called, Component, Failed};
 
 /// Module path under which FMU messages reach the `log` facade.
 pub const FMU_MODULE: &str = "logger";
@@ -35,8 +35,7 @@ unsafe extern "C" {
     fn free(pointer: *mut c_void);
 }
 
-/// Receives each formatted FMU message from `src/logger.c`. Never unwinds: a panic of the
-/// installed `log` logger is dropped here, at the C boundary.
+/// Receives each formatted FMU message from `src/logger.c`. Never unwinds ([`deliver`]).
 #[unsafe(no_mangle)]
 extern "C" fn fmi_cosim_log(
     _environment: *mut c_void,
@@ -56,14 +55,19 @@ extern "C" fn fmi_cosim_log(
     let instance = text(instance);
     let message = text(message);
     let _ = category;
+    deliver(&instance, log_level(status), &message);
+}
+
+/// Hands the message `message` of instance `instance` to the `log` facade at `level`, with
+/// `note` appended. Never unwinds: a panic of the installed `log` logger is dropped here.
+pub(crate) fn deliver(instance: &str, (level, note): (log::Level, String), message: &str) {
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        let (level, note) = log_level(status);
         log::logger().log(
             &log::Record::builder()
                 .args(format_args!("{message}{note}"))
                 .level(level)
                 .module_path(Some(FMU_MODULE))
-                .target(&instance)
+                .target(instance)
                 .build(),
         );
     }));
@@ -91,20 +95,35 @@ fn log_level(status: c_int) -> (log::Level, String) {
     }
 }
 
-/// Maps a status returned by an FMU function; a number outside the enum is a fatal error, and so
-/// is `fmi2Pending`, which this master (it never runs steps asynchronously) does not accept.
-fn status(raw: binding::fmi2Status) -> Result<Fmi2Res, Fmi2Error> {
+/// Maps a status returned by the FMU function `call`; a number outside the enum is a failure,
+/// and so is `fmi2Pending`, which this master (it never runs steps asynchronously) does not
+/// accept.
+#[inline]
+fn status(call: &'static str, raw: binding::fmi2Status) -> Called {
     match raw {
-        binding::fmi2Status_fmi2OK => Ok(Fmi2Res::OK),
-        binding::fmi2Status_fmi2Warning => Ok(Fmi2Res::Warning),
-        binding::fmi2Status_fmi2Discard => Err(Fmi2Error::Discard),
-        binding::fmi2Status_fmi2Error => Err(Fmi2Error::Error),
-        _ => Err(Fmi2Error::Fatal),
+        binding::fmi2Status_fmi2OK | binding::fmi2Status_fmi2Warning => Ok(()),
+        _ => Err(Failed {
+            call,
+            status: status_name(raw),
+        }),
     }
 }
 
-/// Which interface of an FMU an [`Instance`] was instantiated for (`fmi2Type`); in a scenario
-/// `interface = "cs"` or `"me"`.
+#[cold]
+fn status_name(raw: binding::fmi2Status) -> &'static str {
+    match raw {
+        binding::fmi2Status_fmi2OK => "fmi2OK",
+        binding::fmi2Status_fmi2Warning => "fmi2Warning",
+        binding::fmi2Status_fmi2Discard => "fmi2Discard",
+        binding::fmi2Status_fmi2Error => "fmi2Error",
+        binding::fmi2Status_fmi2Fatal => "fmi2Fatal",
+        binding::fmi2Status_fmi2Pending => "fmi2Pending",
+        _ => "a status outside fmi2Status",
+    }
+}
+
+/// Which interface of an FMI 2.0 FMU an [`Instance`] was instantiated for (`fmi2Type`); in a
+/// scenario `interface = "cs"` or `"me"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
 pub enum Interface {
     /// `fmi2CoSimulation`: the FMU integrates itself in `fmi2DoStep`.
@@ -130,11 +149,14 @@ pub struct EventInfo {
     pub next_event_time: Option<f64>,
 }
 
-/// One FMI 2.0 instance; `fmi2FreeInstance` runs on drop.
+/// One FMI 2.0 instance (co-simulation, or Model Exchange under [`crate::me`]);
+/// `fmi2FreeInstance` runs on drop.
 pub struct Instance {
     name: String,
     binding: Fmi2Binding,
     component: binding::fmi2Component,
+    /// `fmi2Boolean`s of the last Boolean get or set.
+    booleans: Vec<binding::fmi2Boolean>,
     /// The FMU may keep the pointer to its callbacks until `fmi2FreeInstance` (FMI 2.0 lets it):
     /// boxed so that it does not move.
     _callbacks: Box<binding::fmi2CallbackFunctions>,
@@ -202,174 +224,31 @@ impl Instance {
             name: name.to_owned(),
             binding,
             component,
+            booleans: Vec::new(),
             _callbacks: callbacks,
-        })
-    }
-
-    /// The instance name given to `fmi2Instantiate`.
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-
-    /// `fmi2SetupExperiment` without tolerance.
-    pub fn setup_experiment(
-        &mut self,
-        tolerance: Option<f64>,
-        start: f64,
-        stop: Option<f64>,
-    ) -> Result<Fmi2Res, Fmi2Error> {
-        // SAFETY: `component` is a live instance of this binding (freed only on drop).
-        status(unsafe {
-            self.binding.fmi2SetupExperiment(
-                self.component,
-                binding::fmi2Boolean::from(tolerance.is_some()),
-                tolerance.unwrap_or(0.0),
-                start,
-                binding::fmi2Boolean::from(stop.is_some()),
-                stop.unwrap_or(0.0),
-            )
-        })
-    }
-
-    /// `fmi2EnterInitializationMode`.
-    pub fn enter_initialization_mode(&mut self) -> Result<Fmi2Res, Fmi2Error> {
-        // SAFETY: `component` is a live instance of this binding.
-        status(unsafe { self.binding.fmi2EnterInitializationMode(self.component) })
-    }
-
-    /// `fmi2ExitInitializationMode`.
-    pub fn exit_initialization_mode(&mut self) -> Result<Fmi2Res, Fmi2Error> {
-        // SAFETY: `component` is a live instance of this binding.
-        status(unsafe { self.binding.fmi2ExitInitializationMode(self.component) })
-    }
-
-    /// `fmi2Terminate`.
-    pub fn terminate(&mut self) -> Result<Fmi2Res, Fmi2Error> {
-        // SAFETY: `component` is a live instance of this binding.
-        status(unsafe { self.binding.fmi2Terminate(self.component) })
-    }
-
-    /// `fmi2Reset`.
-    pub fn reset(&mut self) -> Result<Fmi2Res, Fmi2Error> {
-        // SAFETY: `component` is a live instance of this binding.
-        status(unsafe { self.binding.fmi2Reset(self.component) })
-    }
-
-    /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint)`.
-    pub fn do_step(
-        &mut self,
-        t: f64,
-        h: f64,
-        no_set_state_before: bool,
-    ) -> Result<Fmi2Res, Fmi2Error> {
-        // SAFETY: `component` is a live instance of this binding.
-        status(unsafe {
-            self.binding.fmi2DoStep(
-                self.component,
-                t,
-                h,
-                binding::fmi2Boolean::from(no_set_state_before),
-            )
-        })
-    }
-
-    /// `fmi2GetReal`; `values` must be as long as `vrs` (else `fmi2Error`, nothing called).
-    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
-        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
-        status(unsafe {
-            self.binding
-                .fmi2GetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
-        })
-    }
-
-    /// `fmi2GetInteger`, as [`Instance::get_real`].
-    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
-        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
-        status(unsafe {
-            self.binding.fmi2GetInteger(
-                self.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-            )
-        })
-    }
-
-    /// `fmi2GetBoolean` (values 0 or 1), as [`Instance::get_real`].
-    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
-        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
-        status(unsafe {
-            self.binding.fmi2GetBoolean(
-                self.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-            )
-        })
-    }
-
-    /// `fmi2SetReal`; `values` must be as long as `vrs` (else `fmi2Error`, nothing called).
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
-        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
-        status(unsafe {
-            self.binding
-                .fmi2SetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        })
-    }
-
-    /// `fmi2SetInteger`, as [`Instance::set_real`].
-    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
-        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
-        status(unsafe {
-            self.binding
-                .fmi2SetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        })
-    }
-
-    /// `fmi2SetBoolean` (values 0 or 1), as [`Instance::set_real`].
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
-        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
-        status(unsafe {
-            self.binding
-                .fmi2SetBoolean(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        })
-    }
-
-    /// `fmi2SetString`, as [`Instance::set_real`].
-    pub fn set_string(&mut self, vrs: &[u32], values: &[CString]) -> Result<Fmi2Res, Fmi2Error> {
-        same_length(vrs, values)?;
-        let pointers: Vec<*const c_char> = values.iter().map(|s| s.as_ptr()).collect();
-        // SAFETY: `vrs` and `pointers` hold `vrs.len()` elements, checked above; each pointer is
-        // a NUL-terminated string that `values` keeps alive for the call; `component` is live.
-        status(unsafe {
-            self.binding
-                .fmi2SetString(self.component, vrs.as_ptr(), vrs.len(), pointers.as_ptr())
         })
     }
 }
 
 /// The Model Exchange functions (FMI 2.0, section 3.2), for an instance made with
 /// [`Interface::ModelExchange`]: the loader hands such a binding out only when it exports all of
-/// them.
+/// them. Slices are passed with their lengths, which [`crate::me`] makes the FMU's counts.
 impl Instance {
     /// `fmi2EnterEventMode`.
-    pub fn enter_event_mode(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+    pub fn enter_event_mode(&mut self) -> Called {
         // SAFETY: `component` is a live instance of this binding.
-        status(unsafe { self.binding.fmi2EnterEventMode(self.component) })
+        status("fmi2EnterEventMode", unsafe {
+            self.binding.fmi2EnterEventMode(self.component)
+        })
     }
 
     /// `fmi2NewDiscreteStates`; fills `info`.
-    pub fn new_discrete_states(&mut self, info: &mut EventInfo) -> Result<Fmi2Res, Fmi2Error> {
+    pub fn new_discrete_states(&mut self, info: &mut EventInfo) -> Called {
         let mut raw = binding::fmi2EventInfo::default();
         // SAFETY: `raw` is a valid fmi2EventInfo for the FMU to write; `component` is live.
-        let result =
-            status(unsafe { self.binding.fmi2NewDiscreteStates(self.component, &mut raw) });
+        let result = status("fmi2NewDiscreteStates", unsafe {
+            self.binding.fmi2NewDiscreteStates(self.component, &mut raw)
+        });
         let yes = |b: binding::fmi2Boolean| b != binding::fmi2False as binding::fmi2Boolean;
         *info = EventInfo {
             new_discrete_states_needed: yes(raw.newDiscreteStatesNeeded),
@@ -382,73 +261,77 @@ impl Instance {
     }
 
     /// `fmi2EnterContinuousTimeMode`.
-    pub fn enter_continuous_time_mode(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+    pub fn enter_continuous_time_mode(&mut self) -> Called {
         // SAFETY: `component` is a live instance of this binding.
-        status(unsafe { self.binding.fmi2EnterContinuousTimeMode(self.component) })
+        status("fmi2EnterContinuousTimeMode", unsafe {
+            self.binding.fmi2EnterContinuousTimeMode(self.component)
+        })
     }
 
     /// `fmi2CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint = true)`: whether the FMU
     /// asks for Event Mode (a step event) and whether it asks to terminate.
-    pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), Fmi2Error> {
+    pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), Failed> {
         let (mut enter, mut terminate) = (0, 0);
         // SAFETY: both out-pointers point at live fmi2Booleans; `component` is live.
-        let result = status(unsafe {
+        status("fmi2CompletedIntegratorStep", unsafe {
             self.binding.fmi2CompletedIntegratorStep(
                 self.component,
                 binding::fmi2True as binding::fmi2Boolean,
                 &mut enter,
                 &mut terminate,
             )
-        });
-        result.map(|_| (enter != 0, terminate != 0))
+        })?;
+        Ok((enter != 0, terminate != 0))
     }
 
     /// `fmi2SetTime`.
-    pub fn set_time(&mut self, time: f64) -> Result<Fmi2Res, Fmi2Error> {
+    pub fn set_time(&mut self, time: f64) -> Called {
         // SAFETY: `component` is a live instance of this binding.
-        status(unsafe { self.binding.fmi2SetTime(self.component, time) })
+        status("fmi2SetTime", unsafe {
+            self.binding.fmi2SetTime(self.component, time)
+        })
     }
 
     /// `fmi2SetContinuousStates` with `x.len()` states.
-    pub fn set_continuous_states(&mut self, x: &[f64]) -> Result<Fmi2Res, Fmi2Error> {
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Called {
         // SAFETY: `x` holds `x.len()` elements; `component` is live.
-        status(unsafe {
+        status("fmi2SetContinuousStates", unsafe {
             self.binding
                 .fmi2SetContinuousStates(self.component, x.as_ptr(), x.len())
         })
     }
 
     /// `fmi2GetContinuousStates` into `x` (`x.len()` states).
-    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
+    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Called {
         // SAFETY: `x` holds `x.len()` writable elements; `component` is live.
-        status(unsafe {
+        status("fmi2GetContinuousStates", unsafe {
             self.binding
                 .fmi2GetContinuousStates(self.component, x.as_mut_ptr(), x.len())
         })
     }
 
     /// `fmi2GetDerivatives` into `dx` (`dx.len()` states).
-    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
+    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Called {
         // SAFETY: `dx` holds `dx.len()` writable elements; `component` is live.
-        status(unsafe {
+        status("fmi2GetDerivatives", unsafe {
             self.binding
                 .fmi2GetDerivatives(self.component, dx.as_mut_ptr(), dx.len())
         })
     }
 
     /// `fmi2GetEventIndicators` into `z` (`z.len()` indicators).
-    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
+    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Called {
         // SAFETY: `z` holds `z.len()` writable elements; `component` is live.
-        status(unsafe {
+        status("fmi2GetEventIndicators", unsafe {
             self.binding
                 .fmi2GetEventIndicators(self.component, z.as_mut_ptr(), z.len())
         })
     }
 
     /// `fmi2GetNominalsOfContinuousStates` into `nominals`.
-    pub fn get_nominals(&mut self, nominals: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
+    pub fn get_nominals(&mut self, nominals: &mut [f64]) -> Called {
         // SAFETY: `nominals` holds `nominals.len()` writable elements; `component` is live.
-        status(unsafe {
+        status("fmi2GetNominalsOfContinuousStates", unsafe {
             self.binding.fmi2GetNominalsOfContinuousStates(
                 self.component,
                 nominals.as_mut_ptr(),
@@ -458,13 +341,188 @@ impl Instance {
     }
 }
 
-fn same_length<A, B>(a: &[A], b: &[B]) -> Result<(), Fmi2Error> {
+/// Fails `call` with `fmi2Error` when `a` and `b` differ in length (nothing is called).
+#[inline]
+pub(crate) fn same_length<A, B>(
+    call: &'static str,
+    a: &[A],
+    b: &[B],
+    error: &'static str,
+) -> Called {
     if a.len() == b.len() {
         Ok(())
     } else {
-        Err(Fmi2Error::Error)
+        Err(Failed {
+            call,
+            status: error,
+        })
     }
 }
+
+/// The FMI 2.0 Boolean of `b`.
+fn fmi2_boolean(b: bool) -> binding::fmi2Boolean {
+    binding::fmi2Boolean::from(b)
+}
+
+impl Component for Instance {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// `fmi2SetupExperiment` and `fmi2EnterInitializationMode`.
+    fn enter_initialization(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Called {
+        // SAFETY: `component` is a live instance of this binding (freed only on drop).
+        status("fmi2SetupExperiment", unsafe {
+            self.binding.fmi2SetupExperiment(
+                self.component,
+                fmi2_boolean(tolerance.is_some()),
+                tolerance.unwrap_or(0.0),
+                start,
+                fmi2_boolean(stop.is_some()),
+                stop.unwrap_or(0.0),
+            )
+        })?;
+        // SAFETY: `component` is a live instance of this binding.
+        status("fmi2EnterInitializationMode", unsafe {
+            self.binding.fmi2EnterInitializationMode(self.component)
+        })
+    }
+
+    fn exit_initialization(&mut self) -> Called {
+        // SAFETY: `component` is a live instance of this binding.
+        status("fmi2ExitInitializationMode", unsafe {
+            self.binding.fmi2ExitInitializationMode(self.component)
+        })
+    }
+
+    fn terminate(&mut self) -> Called {
+        // SAFETY: `component` is a live instance of this binding.
+        status("fmi2Terminate", unsafe {
+            self.binding.fmi2Terminate(self.component)
+        })
+    }
+
+    fn reset(&mut self) -> Called {
+        // SAFETY: `component` is a live instance of this binding.
+        status("fmi2Reset", unsafe {
+            self.binding.fmi2Reset(self.component)
+        })
+    }
+
+    /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true)`: the master never goes back.
+    #[inline]
+    fn step(&mut self, t: f64, h: f64) -> Called {
+        // SAFETY: `component` is a live instance of this binding.
+        status("fmi2DoStep", unsafe {
+            self.binding
+                .fmi2DoStep(self.component, t, h, fmi2_boolean(true))
+        })
+    }
+
+    #[inline]
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Called {
+        same_length("fmi2GetReal", vrs, values, ERROR)?;
+        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
+        status("fmi2GetReal", unsafe {
+            self.binding
+                .fmi2GetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        })
+    }
+
+    #[inline]
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Called {
+        same_length("fmi2GetInteger", vrs, values, ERROR)?;
+        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
+        status("fmi2GetInteger", unsafe {
+            self.binding.fmi2GetInteger(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        })
+    }
+
+    /// `fmi2GetBoolean` through a buffer of `fmi2Boolean`s kept in the instance (it grows on
+    /// the first call only); any non-zero value is true.
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Called {
+        same_length("fmi2GetBoolean", vrs, values, ERROR)?;
+        self.booleans.resize(vrs.len(), 0);
+        // SAFETY: `vrs` and `booleans` hold `vrs.len()` elements (checked and resized above);
+        // `component` is live.
+        status("fmi2GetBoolean", unsafe {
+            self.binding.fmi2GetBoolean(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                self.booleans.as_mut_ptr(),
+            )
+        })?;
+        for (v, &b) in values.iter_mut().zip(&self.booleans) {
+            *v = b != 0;
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Called {
+        same_length("fmi2SetReal", vrs, values, ERROR)?;
+        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
+        status("fmi2SetReal", unsafe {
+            self.binding
+                .fmi2SetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        })
+    }
+
+    #[inline]
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Called {
+        same_length("fmi2SetInteger", vrs, values, ERROR)?;
+        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
+        status("fmi2SetInteger", unsafe {
+            self.binding
+                .fmi2SetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        })
+    }
+
+    /// `fmi2SetBoolean` through the instance's buffer of `fmi2Boolean`s, as
+    /// [`Component::get_boolean`].
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Called {
+        same_length("fmi2SetBoolean", vrs, values, ERROR)?;
+        self.booleans.clear();
+        self.booleans
+            .extend(values.iter().map(|&b| fmi2_boolean(b)));
+        // SAFETY: `vrs` and `booleans` hold `vrs.len()` elements (checked and filled above);
+        // `component` is live.
+        status("fmi2SetBoolean", unsafe {
+            self.binding.fmi2SetBoolean(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                self.booleans.as_ptr(),
+            )
+        })
+    }
+
+    /// `fmi2SetString` (start values only: it allocates the array of pointers).
+    fn set_string(&mut self, vrs: &[u32], values: &[CString]) -> Called {
+        same_length("fmi2SetString", vrs, values, ERROR)?;
+        let pointers: Vec<*const c_char> = values.iter().map(|s| s.as_ptr()).collect();
+        // SAFETY: `vrs` and `pointers` hold `vrs.len()` elements, checked above; each pointer is
+        // a NUL-terminated string that `values` keeps alive for the call; `component` is live.
+        status("fmi2SetString", unsafe {
+            self.binding
+                .fmi2SetString(self.component, vrs.as_ptr(), vrs.len(), pointers.as_ptr())
+        })
+    }
+}
+
+/// The status [`same_length`] reports for FMI 2.0 calls.
+const ERROR: &str = "fmi2Error";
 
 impl Drop for Instance {
     fn drop(&mut self) {

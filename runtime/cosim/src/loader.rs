@@ -1,15 +1,17 @@
-//! Loads any FMI 2.0 FMU, co-simulation or Model Exchange or both, archive or unpacked folder,
-//! through the `fmi` crate's importer.
+//! Loads any FMI 2.0 or FMI 3.0 co-simulation FMU, archive or unpacked folder, through the `fmi`
+//! crate's importers; the version comes from the model description's `fmiVersion`.
 //!
 //! Each [`Fmu`] is extracted to its own temporary folder, every entry checked first
 //! ([`crate::archive`]: names, file types, sizes), and its library is opened once with
 //! `dlopen(RTLD_LAZY | RTLD_LOCAL)` (libloading's default, never `RTLD_GLOBAL`), so the
-//! `fmi2*` symbols of different FMUs never shadow each other. No library is opened before the
+//! `fmi2*`/`fmi3*` symbols of different FMUs never shadow each other. No library is opened before the
 //! whole archive is extracted and the library's ELF headers are checked (on Linux), so none of
 //! its constructors runs for a file that is refused. Instances created from the same [`Fmu`]
 //! share that handle (the loader counts references to the same file), and every problem found
 //! while loading is an [`Error::Fmu`] that names the file. The `fmi` crate's binding does the
-//! `dlopen`; instances are made by [`crate::instance`]; this module needs no `unsafe`.
+//! `dlopen`; instances are made by [`crate::instance`] (FMI 2.0) and [`crate::instance3`]
+//! (FMI 3.0), both [`Component`]s; this module needs no `unsafe`. FMI 3.0 binaries live under
+//! `binaries/<platform tuple>/` (`x86_64-linux`), FMI 2.0 ones under `binaries/linux64/`.
 
 use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -19,11 +21,14 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::schema::{
     Causality, Fmi2ModelDescription, ScalarVariable, ScalarVariableElement, Variability,
 };
-use fmi::schema::traits::FmiModelDescription;
+use fmi::fmi3::import::Fmi3Import;
+use fmi::fmi3::schema::Fmi3ModelDescription;
 use fmi::traits::FmiImport;
 
+use crate::component::Component;
 use crate::error::{Error, FmuProblem};
 use crate::instance::{Instance, InstantiateFailure, Interface};
+use crate::instance3::Instance3;
 
 /// Type of a scalar variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -36,8 +41,11 @@ pub enum VarType {
     Boolean,
     /// `fmi2String`.
     String,
-    /// Enumeration (an `fmi2Integer` on the wire).
+    /// Enumeration (an `fmi2Integer` on the wire; FMI 3.0 enumerations are [`VarType::Other`]).
     Enumeration,
+    /// An FMI 3.0 type that connections, parameters and recording do not carry (`Float32`,
+    /// `Int64`, `Binary`, `Clock`, ...): its element name.
+    Other(&'static str),
 }
 
 impl VarType {
@@ -49,6 +57,7 @@ impl VarType {
             VarType::Boolean => "Boolean",
             VarType::String => "String",
             VarType::Enumeration => "Enumeration",
+            VarType::Other(name) => name,
         }
     }
 }
@@ -74,16 +83,80 @@ pub struct Variable {
     pub description: Option<String>,
 }
 
+/// The FMI version of an FMU, from its model description's `fmiVersion`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FmiVersion {
+    /// FMI 2.0.
+    Fmi2,
+    /// FMI 3.0.
+    Fmi3,
+}
+
+impl std::fmt::Display for FmiVersion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            FmiVersion::Fmi2 => "2.0",
+            FmiVersion::Fmi3 => "3.0",
+        })
+    }
+}
+
+/// The parsed model description of an FMU, of either version.
+#[derive(Debug, Clone, Copy)]
+pub enum ModelDescription<'a> {
+    /// An FMI 2.0 model description.
+    Fmi2(&'a Fmi2ModelDescription),
+    /// An FMI 3.0 model description.
+    Fmi3(&'a Fmi3ModelDescription),
+}
+
+/// The importer of an FMU and its library, held open for the lifetime of the FMU: one handle
+/// per FMU.
+// One per loaded FMU, so the size of the larger variant costs nothing.
+#[allow(clippy::large_enum_variant)]
+enum Import {
+    Fmi2 {
+        import: Fmi2Import,
+        _library: fmi::fmi2::binding::Fmi2Binding,
+        /// The Model Exchange library when its identifier differs from co-simulation's.
+        _me_library: Option<Box<fmi::fmi2::binding::Fmi2Binding>>,
+    },
+    Fmi3 {
+        import: Fmi3Import,
+        _library: fmi::fmi3::binding::Fmi3Binding,
+    },
+}
+
+/// A unit of `<UnitDefinitions>`: its base-unit exponents (kg, m, s, A, K, mol, cd, rad),
+/// factor and offset, as both FMI versions write them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnitDefinition {
+    /// The unit's name.
+    pub name: String,
+    /// Exponents of the SI base units and rad, in the order of [`UnitDefinition::BASE_UNITS`].
+    pub exponents: [i32; 8],
+    /// `factor` (default 1).
+    pub factor: f64,
+    /// `offset` (default 0).
+    pub offset: f64,
+}
+
+impl UnitDefinition {
+    /// The attribute names of `<BaseUnit>`, in the order of [`UnitDefinition::exponents`].
+    pub const BASE_UNITS: [&'static str; 8] = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
+}
+
 /// A loaded FMU: its extracted files, parsed model description and opened library.
 pub struct Fmu {
     path: PathBuf,
-    import: Fmi2Import,
+    import: Import,
+    identifier: String,
+    /// The Model Exchange model identifier (FMI 2.0), when the FMU declares that interface.
+    me_identifier: Option<String>,
     variables: Vec<Variable>,
+    units: Vec<UnitDefinition>,
     feedthrough: bool,
     platforms: Vec<String>,
-    /// Holds the library of each declared interface open for the lifetime of the FMU: one
-    /// handle per library (one when both interfaces share a model identifier).
-    _bindings: Vec<fmi::fmi2::binding::Fmi2Binding>,
 }
 
 impl std::fmt::Debug for Fmu {
@@ -94,7 +167,12 @@ impl std::fmt::Debug for Fmu {
     }
 }
 
-/// FMI platform folder name for the machine this runs on.
+/// FMI 3.0 platform folder name (the platform tuple) for the machine this runs on.
+pub fn platform_folder3() -> Option<&'static str> {
+    fmi::fmi3::platform_folder(std::env::consts::OS, std::env::consts::ARCH).ok()
+}
+
+/// FMI 2.0 platform folder name for the machine this runs on.
 pub fn platform_folder() -> Option<&'static str> {
     match (std::env::consts::OS, std::env::consts::ARCH) {
         ("linux", "x86_64") | ("linux", "aarch64") => Some("linux64"),
@@ -128,47 +206,111 @@ impl Fmu {
         let xml = read_model_description(dir.path()).map_err(fail)?;
         let doc = roxmltree::Document::parse(&xml)
             .map_err(|e| fail(FmuProblem::BadModelDescription(one_line(&e.to_string()))))?;
-        check_root(&doc).map_err(fail)?;
-        let import = <Fmi2Import as FmiImport>::new(dir, &xml)
-            .map_err(|e| fail(FmuProblem::BadModelDescription(one_line(&e.to_string()))))?;
-        let md = import.model_description();
-        let platforms = list_platforms(import.archive_path());
-        let mut bindings: Vec<(String, fmi::fmi2::binding::Fmi2Binding)> = Vec::new();
-        for interface in [Interface::CoSimulation, Interface::ModelExchange] {
-            let Some(identifier) = model_identifier(md, interface).map_err(fail)? else {
-                continue;
-            };
-            if !bindings.iter().any(|(id, _)| *id == identifier) {
-                let binding = open_library(&import, &identifier, &platforms).map_err(fail)?;
-                bindings.push((identifier.clone(), binding));
+        let version = check_root(&doc).map_err(fail)?;
+        let bad_xml =
+            |e: fmi::Error| fail(FmuProblem::BadModelDescription(one_line(&e.to_string())));
+        let mut me_identifier = None;
+        let (import, identifier, variables, feedthrough, platforms) = match version {
+            FmiVersion::Fmi2 => {
+                let import = <Fmi2Import as FmiImport>::new(dir, &xml).map_err(bad_xml)?;
+                let md = import.model_description();
+                let cs_identifier = md
+                    .co_simulation
+                    .as_ref()
+                    .map(|cs| c_identifier(Some(cs.model_identifier.clone())))
+                    .transpose()
+                    .map_err(fail)?;
+                me_identifier = md
+                    .model_exchange
+                    .as_ref()
+                    .map(|me| c_identifier(Some(me.model_identifier.clone())))
+                    .transpose()
+                    .map_err(fail)?;
+                // check_root made sure there is one of the two.
+                let identifier =
+                    c_identifier(cs_identifier.clone().or(me_identifier.clone())).map_err(fail)?;
+                let platforms = list_platforms(import.archive_path());
+                let platform = platform_folder().unwrap_or("unknown");
+                let binding =
+                    open_library(&import, &identifier, platform, &platforms).map_err(fail)?;
+                let me_binding = match &me_identifier {
+                    Some(me) if *me != identifier => Some(Box::new(
+                        open_library(&import, me, platform, &platforms).map_err(fail)?,
+                    )),
+                    _ => None,
+                };
+                if cs_identifier.is_some()
+                    && let Some(missing) = missing_function(&binding, Interface::CoSimulation)
+                {
+                    return Err(fail(FmuProblem::MissingFunction(missing)));
+                }
+                if me_identifier.is_some() {
+                    let me = me_binding.as_deref().unwrap_or(&binding);
+                    if let Some(missing) = missing_function(me, Interface::ModelExchange) {
+                        return Err(fail(FmuProblem::MissingFunction(missing)));
+                    }
+                    check_states(md).map_err(fail)?;
+                }
+                let extra = XmlExtras::read(&doc);
+                let variables = md
+                    .model_variables
+                    .variables
+                    .iter()
+                    .enumerate()
+                    .map(|(i, sv)| variable(sv, extra.units.get(i).cloned().flatten()))
+                    .collect::<Vec<_>>();
+                let feedthrough = extra.feedthrough(&variables);
+                (
+                    Import::Fmi2 {
+                        import,
+                        _library: binding,
+                        _me_library: me_binding,
+                    },
+                    identifier,
+                    variables,
+                    feedthrough,
+                    platforms,
+                )
             }
-            let binding = bindings
-                .iter()
-                .find(|(id, _)| *id == identifier)
-                .map(|(_, b)| b);
-            if let Some(missing) = binding.and_then(|b| missing_function(b, interface)) {
-                return Err(fail(FmuProblem::MissingFunction(missing)));
+            FmiVersion::Fmi3 => {
+                let import = <Fmi3Import as FmiImport>::new(dir, &xml).map_err(bad_xml)?;
+                let md = import.model_description();
+                let identifier = c_identifier(
+                    md.co_simulation
+                        .as_ref()
+                        .map(|cs| cs.model_identifier.clone()),
+                )
+                .map_err(fail)?;
+                let variables = crate::loader3::variables(&doc).map_err(fail)?;
+                let feedthrough = crate::loader3::feedthrough(&doc, &variables);
+                let platforms = list_platforms(import.archive_path());
+                let platform = platform_folder3().unwrap_or("unknown");
+                let binding =
+                    open_library(&import, &identifier, platform, &platforms).map_err(fail)?;
+                if let Some(missing) = crate::loader3::missing_function(&binding) {
+                    return Err(fail(FmuProblem::MissingFunction(missing)));
+                }
+                (
+                    Import::Fmi3 {
+                        import,
+                        _library: binding,
+                    },
+                    identifier,
+                    variables,
+                    feedthrough,
+                    platforms,
+                )
             }
-        }
-        if md.model_exchange.is_some() {
-            check_states(md).map_err(fail)?;
-        }
-        let extra = XmlExtras::read(&doc);
-        let variables = md
-            .model_variables
-            .variables
-            .iter()
-            .enumerate()
-            .map(|(i, sv)| variable(sv, extra.units.get(i).cloned().flatten()))
-            .collect::<Vec<_>>();
-        let feedthrough = extra.feedthrough(&variables);
+        };
         Ok(Fmu {
             path: path.to_owned(),
             import,
+            identifier,
+            me_identifier,
             variables,
+            units: unit_definitions(&doc),
             feedthrough,
             platforms,
-            _bindings: bindings.into_iter().map(|(_, b)| b).collect(),
         })
     }
 
@@ -183,8 +325,173 @@ impl Fmu {
     }
 
     /// The parsed model description.
-    pub fn model_description(&self) -> &Fmi2ModelDescription {
-        self.import.model_description()
+    pub fn model_description(&self) -> ModelDescription<'_> {
+        match &self.import {
+            Import::Fmi2 { import: i, .. } => ModelDescription::Fmi2(i.model_description()),
+            Import::Fmi3 { import: i, .. } => ModelDescription::Fmi3(i.model_description()),
+        }
+    }
+
+    /// The FMI version of the model description.
+    pub fn fmi_version(&self) -> FmiVersion {
+        match &self.import {
+            Import::Fmi2 { .. } => FmiVersion::Fmi2,
+            Import::Fmi3 { .. } => FmiVersion::Fmi3,
+        }
+    }
+
+    /// The co-simulation model identifier (the library's name).
+    pub fn model_identifier(&self) -> &str {
+        &self.identifier
+    }
+
+    /// The GUID (FMI 2.0) or instantiation token (FMI 3.0) the library checks at instantiation.
+    pub fn instantiation_token(&self) -> &str {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => &md.guid,
+            ModelDescription::Fmi3(md) => &md.instantiation_token,
+        }
+    }
+
+    /// `canBeInstantiatedOnlyOncePerProcess` of the co-simulation interface.
+    pub fn once_per_process(&self) -> bool {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => md
+                .co_simulation
+                .as_ref()
+                .and_then(|cs| cs.can_be_instantiated_only_once_per_process),
+            ModelDescription::Fmi3(md) => md
+                .co_simulation
+                .as_ref()
+                .and_then(|cs| cs.can_be_instantiated_only_once_per_process),
+        }
+        .unwrap_or(false)
+    }
+
+    /// Whether the model description declares `interface` (its functions are then exported:
+    /// the loader checked them). FMI 3.0 Model Exchange is not imported: false.
+    pub fn has_interface(&self, interface: Interface) -> bool {
+        match (interface, self.model_description()) {
+            (Interface::CoSimulation, ModelDescription::Fmi2(md)) => md.co_simulation.is_some(),
+            (Interface::CoSimulation, ModelDescription::Fmi3(md)) => md.co_simulation.is_some(),
+            (Interface::ModelExchange, _) => self.me_identifier.is_some(),
+        }
+    }
+
+    /// The interface a component uses when its scenario does not say: co-simulation when the
+    /// FMU has it, else Model Exchange.
+    pub fn default_interface(&self) -> Interface {
+        if self.has_interface(Interface::CoSimulation) {
+            Interface::CoSimulation
+        } else {
+            Interface::ModelExchange
+        }
+    }
+
+    /// `canBeInstantiatedOnlyOncePerProcess` of the FMI 2.0 Model Exchange interface.
+    pub fn once_per_process_me(&self) -> bool {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => md
+                .model_exchange
+                .as_ref()
+                .and_then(|me| me.can_be_instantiated_only_once_per_process)
+                .unwrap_or(false),
+            ModelDescription::Fmi3(_) => false,
+        }
+    }
+
+    /// Number of continuous states (the `<Derivatives>` of the `<ModelStructure>`).
+    pub fn number_of_states(&self) -> usize {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => md.num_states(),
+            ModelDescription::Fmi3(_) => 0,
+        }
+    }
+
+    /// `numberOfEventIndicators` (0 when absent).
+    pub fn number_of_event_indicators(&self) -> usize {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => md.num_event_indicators(),
+            ModelDescription::Fmi3(_) => 0,
+        }
+    }
+
+    /// Whether Model Exchange declares `completedIntegratorStepNotNeeded`.
+    pub fn completed_integrator_step_not_needed(&self) -> bool {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => md
+                .model_exchange
+                .as_ref()
+                .and_then(|me| me.completed_integrator_step_not_needed)
+                .unwrap_or(false),
+            ModelDescription::Fmi3(_) => false,
+        }
+    }
+
+    /// The FMI 2.0 `DefaultExperiment` tolerance, if given.
+    pub fn default_tolerance(&self) -> Option<f64> {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => md.default_experiment.as_ref()?.tolerance,
+            ModelDescription::Fmi3(md) => md.default_experiment.as_ref()?.tolerance,
+        }
+    }
+
+    /// Creates an FMI 2.0 Model Exchange instance with this library's callbacks, for
+    /// [`crate::me::MeComponent`]; an FMU without that interface is [`FmuProblem::NoInterface`].
+    pub fn instantiate_me(&self, name: &str, logging_on: bool) -> Result<Instance, Error> {
+        let no = || {
+            Error::fmu(
+                &self.path,
+                FmuProblem::NoInterface(Interface::ModelExchange),
+            )
+        };
+        let (Import::Fmi2 { import, .. }, Some(identifier)) = (&self.import, &self.me_identifier)
+        else {
+            return Err(no());
+        };
+        let fail = || {
+            let message = crate::logging::take_last_message(name)
+                .map(|m| format!(": {}", one_line(&m)))
+                .unwrap_or_default();
+            Error::fmu(
+                &self.path,
+                FmuProblem::Instantiate {
+                    call: "fmi2Instantiate",
+                    instance: name.replace('\0', ""),
+                    message,
+                },
+            )
+        };
+        let binding = import.binding(identifier).map_err(|_| fail())?;
+        let resources = import.canonical_resource_path_string();
+        Instance::new(
+            binding,
+            Interface::ModelExchange,
+            name,
+            self.instantiation_token(),
+            &resources,
+            logging_on,
+        )
+        .map_err(|e| match e {
+            InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
+        })
+    }
+
+    /// `hasEventMode` of an FMI 3.0 co-simulation interface (FMI 2.0 has no Event Mode).
+    pub fn has_event_mode(&self) -> bool {
+        match self.model_description() {
+            ModelDescription::Fmi2(_) => false,
+            ModelDescription::Fmi3(md) => md
+                .co_simulation
+                .as_ref()
+                .and_then(|cs| cs.has_event_mode)
+                .unwrap_or(false),
+        }
+    }
+
+    /// The unit `name` of `<UnitDefinitions>`, if the FMU defines it.
+    pub fn unit_definition(&self, name: &str) -> Option<&UnitDefinition> {
+        self.units.iter().find(|u| u.name == name)
     }
 
     /// All scalar variables in model-description order.
@@ -208,99 +515,85 @@ impl Fmu {
         &self.platforms
     }
 
-    /// Creates a co-simulation instance with this library's callbacks ([`crate::instance`]).
-    /// `name` must not contain NUL (scenario names are checked to be letters, digits and `_`).
-    pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<Instance, Error> {
-        self.instantiate_as(Interface::CoSimulation, name, logging_on)
-    }
-
-    /// Creates an instance of `interface`, as [`Fmu::instantiate`]; an interface the FMU does
-    /// not declare is [`FmuProblem::NoInterface`].
-    pub fn instantiate_as(
-        &self,
-        interface: Interface,
-        name: &str,
-        logging_on: bool,
-    ) -> Result<Instance, Error> {
-        let fail = || Error::fmu(&self.path, FmuProblem::Instantiate(name.replace('\0', "")));
-        let md = self.model_description();
-        let identifier = self
-            .identifier(interface)
-            .ok_or_else(|| Error::fmu(&self.path, FmuProblem::NoInterface(interface)))?;
-        // A second handle of the same library: the dynamic loader counts it, nothing is reloaded.
-        let binding = self.import.binding(identifier).map_err(|_| fail())?;
-        let resources = self.import.canonical_resource_path_string();
-        Instance::new(binding, interface, name, &md.guid, &resources, logging_on).map_err(|e| {
-            match e {
-                InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
+    /// Creates a co-simulation instance with this library's callbacks ([`crate::instance`],
+    /// [`crate::instance3`]). `name` must not contain NUL (scenario names are checked to be
+    /// letters, digits and `_`). An FMI 3.0 instance with direct feedthrough is made with
+    /// `eventModeUsed` (it exchanges in Event Mode, see [`crate::instance3`]), which its FMU
+    /// must allow with `hasEventMode`; every other one without.
+    pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<Box<dyn Component>, Error> {
+        if !self.has_interface(Interface::CoSimulation) {
+            return Err(Error::fmu(
+                &self.path,
+                FmuProblem::NoInterface(Interface::CoSimulation),
+            ));
+        }
+        let fail = || {
+            let call = match self.fmi_version() {
+                FmiVersion::Fmi2 => "fmi2Instantiate",
+                FmiVersion::Fmi3 => "fmi3InstantiateCoSimulation",
+            };
+            let message = crate::logging::take_last_message(name)
+                .map(|m| format!(": {}", one_line(&m)))
+                .unwrap_or_default();
+            let instance = name.replace('\0', "");
+            Error::fmu(
+                &self.path,
+                FmuProblem::Instantiate {
+                    call,
+                    instance,
+                    message,
+                },
+            )
+        };
+        let token = self.instantiation_token();
+        match &self.import {
+            Import::Fmi2 { import, .. } => {
+                // A second handle of the same library: the dynamic loader counts it, nothing
+                // is reloaded.
+                let binding = import.binding(&self.identifier).map_err(|_| fail())?;
+                let resources = import.canonical_resource_path_string();
+                Instance::new(
+                    binding,
+                    Interface::CoSimulation,
+                    name,
+                    token,
+                    &resources,
+                    logging_on,
+                )
+                .map(|i| Box::new(i) as Box<dyn Component>)
+                .map_err(|e| match e {
+                    InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
+                })
             }
-        })
-    }
-
-    /// The model identifier of `interface`, when the FMU declares it.
-    fn identifier(&self, interface: Interface) -> Option<&str> {
-        let md = self.model_description();
-        match interface {
-            Interface::CoSimulation => md.co_simulation.as_ref().map(|cs| &cs.model_identifier),
-            Interface::ModelExchange => md.model_exchange.as_ref().map(|me| &me.model_identifier),
+            Import::Fmi3 { import, .. } => {
+                let event_mode = self.feedthrough;
+                if event_mode && !self.has_event_mode() {
+                    return Err(Error::fmu(
+                        &self.path,
+                        FmuProblem::FeedthroughWithoutEventMode,
+                    ));
+                }
+                let binding = import.binding(&self.identifier).map_err(|_| fail())?;
+                let mut resources = std::path::absolute(import.resource_path())
+                    .map_err(|_| fail())?
+                    .to_string_lossy()
+                    .into_owned();
+                resources.push(std::path::MAIN_SEPARATOR);
+                Instance3::new(binding, name, token, &resources, logging_on, event_mode)
+                    .map(|i| Box::new(i) as Box<dyn Component>)
+                    .map_err(|e| match e {
+                        InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
+                    })
+            }
         }
-        .map(String::as_str)
-    }
-
-    /// Whether the model description declares `interface` (its functions are then exported:
-    /// the loader checked them).
-    pub fn has_interface(&self, interface: Interface) -> bool {
-        self.identifier(interface).is_some()
-    }
-
-    /// The interface a component uses when its scenario does not say: co-simulation when the
-    /// FMU has it, else Model Exchange.
-    pub fn default_interface(&self) -> Interface {
-        if self.has_interface(Interface::CoSimulation) {
-            Interface::CoSimulation
-        } else {
-            Interface::ModelExchange
-        }
-    }
-
-    /// Whether `interface` declares `canBeInstantiatedOnlyOncePerProcess`.
-    pub fn once_per_process(&self, interface: Interface) -> bool {
-        let md = self.model_description();
-        match interface {
-            Interface::CoSimulation => md
-                .co_simulation
-                .as_ref()
-                .and_then(|cs| cs.can_be_instantiated_only_once_per_process),
-            Interface::ModelExchange => md
-                .model_exchange
-                .as_ref()
-                .and_then(|me| me.can_be_instantiated_only_once_per_process),
-        }
-        .unwrap_or(false)
-    }
-
-    /// Number of continuous states (the `<Derivatives>` of the `<ModelStructure>`).
-    pub fn number_of_states(&self) -> usize {
-        self.model_description().num_states()
-    }
-
-    /// `numberOfEventIndicators` (0 when absent).
-    pub fn number_of_event_indicators(&self) -> usize {
-        self.model_description().num_event_indicators()
-    }
-
-    /// Whether Model Exchange declares `completedIntegratorStepNotNeeded`.
-    pub fn completed_integrator_step_not_needed(&self) -> bool {
-        self.model_description()
-            .model_exchange
-            .as_ref()
-            .and_then(|me| me.completed_integrator_step_not_needed)
-            .unwrap_or(false)
     }
 
     /// The model name from the model description.
     pub fn model_name(&self) -> &str {
-        self.model_description().model_name()
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => &md.model_name,
+            ModelDescription::Fmi3(md) => &md.model_name,
+        }
     }
 }
 
@@ -342,9 +635,9 @@ fn read_model_description(dir: &Path) -> Result<String, FmuProblem> {
     }
 }
 
-/// Checks that `doc` is an FMI 2.0 model description with a co-simulation or Model Exchange
-/// interface.
-fn check_root(doc: &roxmltree::Document) -> Result<(), FmuProblem> {
+/// Checks that `doc` is an FMI 2.0 or 3.0 model description with a co-simulation interface,
+/// and says which.
+fn check_root(doc: &roxmltree::Document) -> Result<FmiVersion, FmuProblem> {
     let root = doc.root_element();
     if root.tag_name().name() != "fmiModelDescription" {
         return Err(FmuProblem::BadModelDescription(format!(
@@ -353,31 +646,29 @@ fn check_root(doc: &roxmltree::Document) -> Result<(), FmuProblem> {
         )));
     }
     let version = root.attribute("fmiVersion").unwrap_or("");
-    if version != "2.0" && !version.starts_with("2.0.") {
-        return Err(FmuProblem::NotFmi2(version.to_owned()));
-    }
-    if !root
-        .children()
-        .any(|n| n.has_tag_name("CoSimulation") || n.has_tag_name("ModelExchange"))
-    {
+    let is = |major: &str| version == major || version.starts_with(&format!("{major}."));
+    let version = if is("2.0") {
+        FmiVersion::Fmi2
+    } else if is("3") {
+        FmiVersion::Fmi3
+    } else {
+        return Err(FmuProblem::UnsupportedVersion(version.to_owned()));
+    };
+    // FMI 2.0 Model Exchange is imported (crate::me); FMI 3.0 only as co-simulation.
+    let interface = |n: roxmltree::Node| {
+        n.has_tag_name("CoSimulation")
+            || (version == FmiVersion::Fmi2 && n.has_tag_name("ModelExchange"))
+    };
+    if !root.children().any(interface) {
         return Err(FmuProblem::NoCoSimulation);
     }
-    Ok(())
+    Ok(version)
 }
 
-/// The model identifier of `interface` in `md`, when declared; it must be a C name.
-fn model_identifier(
-    md: &Fmi2ModelDescription,
-    interface: Interface,
-) -> Result<Option<String>, FmuProblem> {
-    let identifier = match interface {
-        Interface::CoSimulation => md.co_simulation.as_ref().map(|cs| &cs.model_identifier),
-        Interface::ModelExchange => md.model_exchange.as_ref().map(|me| &me.model_identifier),
-    };
-    let Some(identifier) = identifier.cloned() else {
-        return Ok(None);
-    };
-    // FMI 2.0 makes the identifier a C name; anything else could point outside binaries/.
+/// The co-simulation model identifier `identifier`, which must be a C name.
+fn c_identifier(identifier: Option<String>) -> Result<String, FmuProblem> {
+    let identifier = identifier.ok_or(FmuProblem::NoCoSimulation)?;
+    // FMI makes the identifier a C name; anything else could point outside binaries/.
     let c_name = identifier
         .chars()
         .next()
@@ -390,45 +681,17 @@ fn model_identifier(
             "modelIdentifier \"{identifier}\" is not a C identifier"
         )));
     }
-    Ok(Some(identifier))
+    Ok(identifier)
 }
 
-/// Checks the continuous states of a Model Exchange FMU: each `<Derivatives>` unknown is a Real
-/// variable whose `derivative` attribute names a Real state (FMI 2.0, section 2.2.8).
-fn check_states(md: &Fmi2ModelDescription) -> Result<(), FmuProblem> {
-    let variables = &md.model_variables.variables;
-    let real = |index: u32| {
-        index
-            .checked_sub(1)
-            .and_then(|i| variables.get(i as usize))
-            .and_then(|sv| match &sv.elem {
-                ScalarVariableElement::Real(r) => Some(r),
-                _ => None,
-            })
-    };
-    for unknown in &md.model_structure.derivatives.unknowns {
-        let bad = |what: &str| {
-            FmuProblem::BadModelDescription(format!(
-                "ModelStructure/Derivatives: Unknown index {} {what}",
-                unknown.index
-            ))
-        };
-        let derivative = real(unknown.index).ok_or_else(|| bad("is not a Real variable"))?;
-        let state = derivative
-            .derivative
-            .ok_or_else(|| bad("has no derivative attribute"))?;
-        real(state).ok_or_else(|| bad("is the derivative of no Real variable"))?;
-    }
-    Ok(())
-}
-
-/// Opens the library of `identifier` for this platform once its ELF headers are checked.
-fn open_library(
-    import: &Fmi2Import,
+/// Opens the library of `identifier` in `binaries/<platform>/` once its ELF headers are
+/// checked.
+fn open_library<I: FmiImport>(
+    import: &I,
     identifier: &str,
+    platform: &str,
     platforms: &[String],
-) -> Result<fmi::fmi2::binding::Fmi2Binding, FmuProblem> {
-    let platform = platform_folder().unwrap_or("unknown");
+) -> Result<I::Binding, FmuProblem> {
     let file = format!("{identifier}{}", std::env::consts::DLL_SUFFIX);
     let lib = import
         .archive_path()
@@ -561,11 +824,40 @@ fn variable(sv: &ScalarVariable, unit: Option<String>) -> Variable {
     }
 }
 
+/// The units of `<UnitDefinitions>` that have a `<BaseUnit>` (the same XML in FMI 2.0 and 3.0);
+/// an attribute that does not parse counts as absent.
+fn unit_definitions(doc: &roxmltree::Document) -> Vec<UnitDefinition> {
+    let Some(defs) = child(doc.root_element(), "UnitDefinitions") else {
+        return Vec::new();
+    };
+    defs.children()
+        .filter(|n| n.has_tag_name("Unit"))
+        .filter_map(|unit| {
+            let base = child(unit, "BaseUnit")?;
+            let number = |name: &str| base.attribute(name).and_then(|v| v.parse::<f64>().ok());
+            Some(UnitDefinition {
+                name: unit.attribute("name")?.to_owned(),
+                exponents: UnitDefinition::BASE_UNITS.map(|name| {
+                    base.attribute(name)
+                        .and_then(|v| v.parse().ok())
+                        .unwrap_or(0)
+                }),
+                factor: number("factor").unwrap_or(1.0),
+                offset: number("offset").unwrap_or(0.0),
+            })
+        })
+        .collect()
+}
+
 /// The first child element of `node` named `tag`.
-fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+pub(crate) fn child<'a, 'i>(
+    node: roxmltree::Node<'a, 'i>,
+    tag: &str,
+) -> Option<roxmltree::Node<'a, 'i>> {
     node.children().find(|n| n.has_tag_name(tag))
 }
 
+/// The folders under `binaries/` of the unpacked FMU at `root`, sorted.
 fn list_platforms(root: &Path) -> Vec<String> {
     let mut platforms: Vec<String> = std::fs::read_dir(root.join("binaries"))
         .map(|entries| {
@@ -636,7 +928,7 @@ fn elf_problem(bytes: &[u8]) -> Option<String> {
     truncated.then(|| "truncated ELF file: a loadable segment ends past the end of the file".into())
 }
 
-/// The first fmi2 function of `interface` the runtime may call that the binary does not export.
+/// The first fmi2 function the runtime may call that the binary does not export.
 fn missing_function(
     b: &fmi::fmi2::binding::Fmi2Binding,
     interface: Interface,
@@ -707,6 +999,35 @@ fn missing_function(
         .iter()
         .chain(specific)
         .find_map(|&(name, missing)| missing.then_some(name))
+}
+
+/// Checks the continuous states of a Model Exchange FMU: each `<Derivatives>` unknown is a Real
+/// variable whose `derivative` attribute names a Real state (FMI 2.0, section 2.2.8).
+fn check_states(md: &Fmi2ModelDescription) -> Result<(), FmuProblem> {
+    let variables = &md.model_variables.variables;
+    let real = |index: u32| {
+        index
+            .checked_sub(1)
+            .and_then(|i| variables.get(i as usize))
+            .and_then(|sv| match &sv.elem {
+                ScalarVariableElement::Real(r) => Some(r),
+                _ => None,
+            })
+    };
+    for unknown in &md.model_structure.derivatives.unknowns {
+        let bad = |what: &str| {
+            FmuProblem::BadModelDescription(format!(
+                "ModelStructure/Derivatives: Unknown index {} {what}",
+                unknown.index
+            ))
+        };
+        let derivative = real(unknown.index).ok_or_else(|| bad("is not a Real variable"))?;
+        let state = derivative
+            .derivative
+            .ok_or_else(|| bad("has no derivative attribute"))?;
+        real(state).ok_or_else(|| bad("is the derivative of no Real variable"))?;
+    }
+    Ok(())
 }
 
 /// Collapses a multi-line message into one line; control characters a file put in it (a NUL

@@ -90,7 +90,9 @@ impl Log for FmuLogger {
     fn flush(&self) {}
 }
 
-fn remember(instance: &str, message: &str) {
+/// Keeps `message` as the last warning or error of `instance`, as if the FMU had logged it: for
+/// what the importer found wrong itself (a NaN derivative of a Model Exchange FMU).
+pub(crate) fn remember(instance: &str, message: &str) {
     LAST_MESSAGE.with(|cell| {
         let mut last = cell.borrow_mut();
         match last.iter_mut().find(|(name, _)| name == instance) {

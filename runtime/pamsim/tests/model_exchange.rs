@@ -164,8 +164,8 @@ fn nan_derivative_stops_the_run_with_one_line() {
     );
     let line = one_line_error(&scenario(dir.path(), ""), 1);
     assert!(
-        line.contains("ball: Model Exchange integration failed at t = 0.5")
-            && line.contains("fmi2GetDerivatives gave derivative 1 = NaN"),
+        line.contains("ball: fmi2GetDerivatives returned a non-finite derivative at t = ")
+            && line.contains("derivative 1 = NaN at t = 0.5"),
         "{line}"
     );
 }

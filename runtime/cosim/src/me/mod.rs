@@ -38,17 +38,16 @@
 
 use std::cell::{Cell, RefCell};
 
+use crate::component::{Called, Component, Failed};
+use crate::error::Error;
+use crate::instance::{EventInfo, Instance};
+use crate::loader::Fmu;
 use differential_equations::interpolate::Interpolation;
 use differential_equations::methods::ExplicitRungeKutta;
 use differential_equations::ode::{ODE, OrdinaryNumericalMethod};
 use differential_equations::status::Status;
 use differential_equations::tolerance::Tolerance;
 use differential_equations::traits::State;
-use fmi::fmi2::{Fmi2Error, Fmi2Res};
-
-use crate::error::Error;
-use crate::instance::{EventInfo, Instance};
-use crate::loader::Fmu;
 
 /// Width [s] of the bracket a state event is located to. Far below the communication steps and
 /// the solver tolerances used; a located event moves a state by at most the jump of its
@@ -149,7 +148,7 @@ pub struct MeComponent {
     next_event: Option<f64>,
     held_real: Vec<f64>,
     held_int: Vec<i32>,
-    held_bool: Vec<i32>,
+    held_bool: Vec<bool>,
     z_before: Vec<f64>,
     last_step: f64,
     counts: Counts,
@@ -177,7 +176,7 @@ struct Rhs<'a> {
 
 #[derive(Debug)]
 enum Failure {
-    Call(&'static str, Result<Fmi2Res, Fmi2Error>),
+    Call(Failed),
     NonFinite { index: usize, value: f64, t: f64 },
 }
 
@@ -200,19 +199,12 @@ impl<Y: Vector> ODE<f64, Y> for Rhs<'_> {
             return;
         }
         let mut instance = self.instance.borrow_mut();
-        let calls = [
-            ("fmi2SetTime", instance.set_time(t)),
-            (
-                "fmi2SetContinuousStates",
-                instance.set_continuous_states(y.as_ref()),
-            ),
-            ("fmi2GetDerivatives", instance.get_derivatives(dydt)),
-        ];
-        if let Some((call, status)) = calls
-            .into_iter()
-            .find(|(_, s)| !matches!(s, Ok(Fmi2Res::OK | Fmi2Res::Warning)))
-        {
-            *self.failure.borrow_mut() = Some(Failure::Call(call, status));
+        let called = instance
+            .set_time(t)
+            .and_then(|()| instance.set_continuous_states(y.as_ref()))
+            .and_then(|()| instance.get_derivatives(dydt));
+        if let Err(failed) = called {
+            *self.failure.borrow_mut() = Some(Failure::Call(failed));
             dydt.fill(f64::NAN);
             return;
         }
@@ -315,8 +307,7 @@ impl MeComponent {
         logging_on: bool,
         tolerances: Tolerances,
     ) -> Result<MeComponent, Error> {
-        let instance =
-            fmu.instantiate_as(crate::instance::Interface::ModelExchange, name, logging_on)?;
+        let instance = fmu.instantiate_me(name, logging_on)?;
         let (nx, nz) = (fmu.number_of_states(), fmu.number_of_event_indicators());
         Ok(MeComponent {
             instance,
@@ -331,75 +322,28 @@ impl MeComponent {
             z: vec![0.0; nz],
             z_trial: vec![0.0; nz],
             z_before: vec![0.0; nz],
-            solver: Solver::new(nx, &tolerances),
             next_event: None,
             held_real: Vec::new(),
             held_int: Vec::new(),
             held_bool: Vec::new(),
             last_step: 0.0,
             counts: Counts::default(),
+            solver: Solver::new(nx, &tolerances),
         })
     }
 
-    /// The instance (for calls that need no event handling).
-    pub fn instance(&mut self) -> &mut Instance {
-        &mut self.instance
-    }
-
-    /// The instance name.
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-
-    /// What the integration counted since the last `fmi2Reset`.
-    pub fn counts(&self) -> Counts {
-        self.counts
-    }
-
-    /// `fmi2Reset`: back to Instantiated, the counts cleared.
-    pub fn reset(&mut self) -> Result<Fmi2Res, Fmi2Error> {
-        self.mode = Mode::Setup;
-        self.counts = Counts::default();
-        self.next_event = None;
-        self.last_step = 0.0;
-        self.held_real.clear();
-        self.held_int.clear();
-        self.held_bool.clear();
-        self.instance.reset()
-    }
-
-    /// `fmi2SetupExperiment`; the start time is the component's time.
-    pub fn setup_experiment(
-        &mut self,
-        tolerance: Option<f64>,
-        start: f64,
-        stop: Option<f64>,
-    ) -> Result<Fmi2Res, Fmi2Error> {
-        self.time = start;
-        self.instance.setup_experiment(tolerance, start, stop)
-    }
-
-    /// `fmi2ExitInitializationMode`, then the event iteration the FMU is left in (FMI 2.0: the
-    /// FMU is in Event Mode after initialization) and Continuous-Time Mode.
-    pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
-        let t = self.time;
-        {
-            let status = self.instance.exit_initialization_mode();
-            self.check(status, "fmi2ExitInitializationMode")
-        }?;
-        self.mode = Mode::Event;
-        self.event_update(t, true)?;
-        Ok(())
-    }
-
-    /// Enters Event Mode before inputs change, when the values differ from those held.
-    fn input_change<T: PartialEq + Copy>(
+    /// Enters Event Mode before inputs are set at a communication point, when the values differ
+    /// from those held (compared bit for bit, so that a NaN held twice is no change).
+    fn input_change<T: Copy>(
         mode: &mut Mode,
         instance: &mut Instance,
         held: &mut Vec<T>,
         values: &[T],
-    ) -> Result<(), Fmi2Error> {
-        if held.as_slice() == values {
+        same: impl Fn(&T, &T) -> bool,
+    ) -> Called {
+        if *mode == Mode::Setup
+            || (held.len() == values.len() && held.iter().zip(values).all(|(a, b)| same(a, b)))
+        {
             return Ok(());
         }
         if *mode == Mode::Continuous {
@@ -411,137 +355,45 @@ impl MeComponent {
         Ok(())
     }
 
-    /// `fmi2SetReal`; at a communication point a changed value is an input event.
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Res, Fmi2Error> {
-        if self.mode != Mode::Setup {
-            // Compared bit for bit, so that a NaN held twice is no change.
-            let bits = |v: &[f64]| {
-                v.iter()
-                    .map(|x| x.to_bits())
-                    .eq(self.held_real.iter().map(|x| x.to_bits()))
-            };
-            if !bits(values) {
-                if self.mode == Mode::Continuous {
-                    self.instance.enter_event_mode()?;
-                    self.mode = Mode::Event;
-                }
-                self.held_real.clear();
-                self.held_real.extend_from_slice(values);
-            }
-        }
-        self.instance.set_real(vrs, values)
-    }
-
-    /// `fmi2SetInteger`, as [`MeComponent::set_real`].
-    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<Fmi2Res, Fmi2Error> {
-        if self.mode != Mode::Setup {
-            Self::input_change(
-                &mut self.mode,
-                &mut self.instance,
-                &mut self.held_int,
-                values,
-            )?;
-        }
-        self.instance.set_integer(vrs, values)
-    }
-
-    /// `fmi2SetBoolean`, as [`MeComponent::set_real`].
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<Fmi2Res, Fmi2Error> {
-        if self.mode != Mode::Setup {
-            Self::input_change(
-                &mut self.mode,
-                &mut self.instance,
-                &mut self.held_bool,
-                values,
-            )?;
-        }
-        self.instance.set_boolean(vrs, values)
-    }
-
-    /// `fmi2Terminate`.
-    pub fn terminate(&mut self) -> Result<Fmi2Res, Fmi2Error> {
-        self.instance.terminate()
-    }
-
-    /// Integrates from the communication point `t` to `t + h` (module documentation).
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
-        // The master's communication point is the time (as co-simulation FMUs adopt it).
-        self.time = t;
-        if self.mode == Mode::Event {
-            self.counts.input_events += 1;
-            self.z_before.copy_from_slice(&self.z);
-            self.event_update(t, false)?;
-            if crossed(&self.z_before, &self.z) {
-                self.counts.input_switches += 1;
-            }
-        }
-        let t_end = t + h;
-        while self.time < t_end {
-            let time_event = self.next_event.filter(|&te| te <= t_end);
-            let t_stop = time_event.map_or(t_end, |te| te.max(self.time));
-            match self.integrate(t_stop)? {
-                Stop::Event => self.event_update(self.time, false)?,
-                Stop::End if time_event.is_some() => {
-                    self.counts.time_events += 1;
-                    {
-                        let status = self.instance.enter_event_mode();
-                        self.check(status, "fmi2EnterEventMode")
-                    }?;
-                    self.mode = Mode::Event;
-                    self.event_update(self.time, false)?;
-                }
-                Stop::End => {}
-            }
-        }
-        Ok(())
-    }
-
     /// The event iteration at `t` from Event Mode, then Continuous-Time Mode; `initial` after
     /// initialization, when states and nominals are read whatever the FMU reports.
-    fn event_update(&mut self, t: f64, initial: bool) -> Result<(), Error> {
+    fn event_update(&mut self, t: f64, initial: bool) -> Called {
         let mut info = EventInfo::default();
         let mut calls = 0;
         loop {
-            {
-                let status = self.instance.new_discrete_states(&mut info);
-                self.check(status, "fmi2NewDiscreteStates")
-            }?;
+            self.instance.new_discrete_states(&mut info)?;
             if info.terminate_simulation {
-                return Err(
-                    self.integration_error(t, "the FMU asked to terminate the simulation".into())
-                );
+                return Err(self.fail(
+                    "fmi2NewDiscreteStates",
+                    "terminateSimulation",
+                    format!("the FMU asked to terminate the simulation at t = {t} s"),
+                ));
             }
             if !info.new_discrete_states_needed {
                 break;
             }
             calls += 1;
             if calls >= MAX_EVENT_ITERATIONS {
-                return Err(self.integration_error(
-                    t,
+                return Err(self.fail(
+                    "fmi2NewDiscreteStates",
+                    "newDiscreteStatesNeeded without end",
                     format!(
-                        "the event iteration did not end after {MAX_EVENT_ITERATIONS} calls of fmi2NewDiscreteStates"
+                        "the event iteration at t = {t} s did not end after {MAX_EVENT_ITERATIONS} calls"
                     ),
                 ));
             }
         }
-        {
-            let status = self.instance.enter_continuous_time_mode();
-            self.check(status, "fmi2EnterContinuousTimeMode")
-        }?;
+        self.instance.enter_continuous_time_mode()?;
         self.mode = Mode::Continuous;
         if initial || info.values_changed {
-            let status = self.instance.get_continuous_states(&mut self.x);
-            self.check(status, "fmi2GetContinuousStates")?;
+            self.instance.get_continuous_states(&mut self.x)?;
             if let Some((i, x)) = self.x.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-                return Err(self.integration_error(
-                    t,
-                    format!("fmi2GetContinuousStates gave state {i} = {x}"),
-                ));
+                let note = format!("state {i} = {x} at t = {t} s");
+                return Err(self.fail("fmi2GetContinuousStates", "a non-finite state", note));
             }
         }
         if initial || info.nominals_changed {
-            let status = self.instance.get_nominals(&mut self.nominals);
-            self.check(status, "fmi2GetNominalsOfContinuousStates")?;
+            self.instance.get_nominals(&mut self.nominals)?;
             for n in &mut self.nominals {
                 // FMI 2.0 makes nominals positive; another value is taken as 1.
                 if !(n.is_finite() && *n > 0.0) {
@@ -552,20 +404,22 @@ impl MeComponent {
                 .set_nominals(self.tolerances.atol, &self.nominals);
         }
         self.next_event = info.next_event_time;
-        let status = self.instance.get_event_indicators(&mut self.z);
-        self.check(status, "fmi2GetEventIndicators")?;
-        Ok(())
+        self.instance.get_event_indicators(&mut self.z)
     }
 
     /// Integrates from the component's time to `t_stop`, or to the first state or step event
     /// before it. On return the FMU and the component hold the time and states reached.
-    fn integrate(&mut self, t_stop: f64) -> Result<Stop, Error> {
+    fn integrate(&mut self, t_stop: f64) -> Result<Stop, Failed> {
         let t0 = self.time;
         // A rest of the interval below the resolution of t (a time event a few ulp before the
         // communication point) is no integration step: the time moves, the states do not.
         if t_stop - t0 <= 4.0 * f64::EPSILON * t0.abs().max(1.0) {
             self.time = t_stop;
-            return self.set_time_and_states(t_stop).map(|_| Stop::End);
+            self.instance.set_time(t_stop)?;
+            if self.nx > 0 {
+                self.instance.set_continuous_states(&self.x)?;
+            }
+            return Ok(Stop::End);
         }
         let nx = self.nx;
         let rhs = Rhs {
@@ -593,76 +447,176 @@ impl MeComponent {
         ));
         self.counts.derivatives += rhs.evaluations.get();
         let failure = rhs.failure.take();
-        drop(rhs);
-        if let Some(failure) = failure {
-            let t = reached.time;
-            return Err(match failure {
-                Failure::Call(call, status) => crate::master::failure(status, &self.name, call, t),
-                Failure::NonFinite { index, value, t } => self.integration_error(
-                    t,
-                    format!("fmi2GetDerivatives gave derivative {index} = {value}"),
-                ),
-            });
+        self.counts.steps += reached.steps;
+        self.last_step = reached.last_step;
+        self.time = reached.time;
+        match failure {
+            Some(Failure::Call(failed)) => return Err(failed),
+            Some(Failure::NonFinite { index, value, t }) => {
+                return Err(self.fail(
+                    "fmi2GetDerivatives",
+                    "a non-finite derivative",
+                    format!("derivative {index} = {value} at t = {t} s"),
+                ));
+            }
+            None => {}
         }
         match outcome {
             Ok(()) => {}
-            Err(DriveError::Fmi(call, status, t)) => {
-                return Err(crate::master::failure(status, &self.name, call, t));
+            Err(DriveError::Fmi(failed)) => return Err(failed),
+            Err(DriveError::Solver(note)) => {
+                return Err(self.fail("the DOPRI5 integrator", "a failed step", note));
             }
-            Err(DriveError::Solver(message, t)) => return Err(self.integration_error(t, message)),
             Err(DriveError::Terminate(t)) => {
-                return Err(self.integration_error(
-                    t,
-                    "the FMU asked to terminate the simulation in fmi2CompletedIntegratorStep"
-                        .into(),
+                return Err(self.fail(
+                    "fmi2CompletedIntegratorStep",
+                    "terminateSimulation",
+                    format!("the FMU asked to terminate the simulation at t = {t} s"),
                 ));
             }
         }
-        self.counts.steps += reached.steps;
-        if reached.steps > 0 {
-            self.last_step = reached.last_step;
-        }
-        self.time = reached.time;
         match reached.event {
-            Some(EventKind::State) => {
-                self.counts.state_events += 1;
-            }
-            Some(EventKind::Step) => {
-                self.counts.step_events += 1;
-            }
+            Some(EventKind::State) => self.counts.state_events += 1,
+            Some(EventKind::Step) => self.counts.step_events += 1,
             None => return Ok(Stop::End),
         }
-        {
-            let status = self.instance.enter_event_mode();
-            self.check(status, "fmi2EnterEventMode")
-        }?;
+        self.instance.enter_event_mode()?;
         self.mode = Mode::Event;
         Ok(Stop::Event)
     }
 
-    /// `fmi2SetTime(t)` and the component's states.
-    fn set_time_and_states(&mut self, t: f64) -> Result<(), Error> {
-        {
-            let status = self.instance.set_time(t);
-            self.check(status, "fmi2SetTime")
-        }?;
-        if self.nx > 0 {
-            let status = self.instance.set_continuous_states(&self.x);
-            self.check(status, "fmi2SetContinuousStates")?;
+    /// A failure the importer found itself: `note` is kept as the instance's last message, for
+    /// the master's report.
+    fn fail(&self, call: &'static str, status: &'static str, note: String) -> Failed {
+        crate::logging::remember(&self.name, &note);
+        Failed { call, status }
+    }
+}
+
+impl Component for MeComponent {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// `fmi2SetReal`; at a communication point a changed value is an input event.
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Called {
+        let same = |a: &f64, b: &f64| a.to_bits() == b.to_bits();
+        Self::input_change(
+            &mut self.mode,
+            &mut self.instance,
+            &mut self.held_real,
+            values,
+            same,
+        )?;
+        self.instance.set_real(vrs, values)
+    }
+
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Called {
+        Self::input_change(
+            &mut self.mode,
+            &mut self.instance,
+            &mut self.held_int,
+            values,
+            i32::eq,
+        )?;
+        self.instance.set_integer(vrs, values)
+    }
+
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Called {
+        Self::input_change(
+            &mut self.mode,
+            &mut self.instance,
+            &mut self.held_bool,
+            values,
+            bool::eq,
+        )?;
+        self.instance.set_boolean(vrs, values)
+    }
+
+    fn set_string(&mut self, vrs: &[u32], values: &[std::ffi::CString]) -> Called {
+        self.instance.set_string(vrs, values)
+    }
+
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Called {
+        self.instance.get_real(vrs, values)
+    }
+
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Called {
+        self.instance.get_integer(vrs, values)
+    }
+
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Called {
+        self.instance.get_boolean(vrs, values)
+    }
+
+    /// `fmi2SetupExperiment` and `fmi2EnterInitializationMode`; the start time is the
+    /// component's time.
+    fn enter_initialization(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Called {
+        self.time = start;
+        self.instance.enter_initialization(tolerance, start, stop)
+    }
+
+    /// `fmi2ExitInitializationMode`, then the event iteration the FMU is left in (FMI 2.0: the
+    /// FMU is in Event Mode after initialization) and Continuous-Time Mode.
+    fn exit_initialization(&mut self) -> Called {
+        self.instance.exit_initialization()?;
+        self.mode = Mode::Event;
+        self.event_update(self.time, true)
+    }
+
+    /// Integrates from the communication point `t` to `t + h` (module documentation).
+    fn step(&mut self, t: f64, h: f64) -> Called {
+        // The master's communication point is the time (as co-simulation FMUs adopt it).
+        self.time = t;
+        if self.mode == Mode::Event {
+            self.counts.input_events += 1;
+            self.z_before.copy_from_slice(&self.z);
+            self.event_update(t, false)?;
+            if crossed(&self.z_before, &self.z) {
+                self.counts.input_switches += 1;
+            }
+        }
+        let t_end = t + h;
+        while self.time < t_end {
+            let time_event = self.next_event.filter(|&te| te <= t_end);
+            let t_stop = time_event.map_or(t_end, |te| te.max(self.time));
+            match self.integrate(t_stop)? {
+                Stop::Event => self.event_update(self.time, false)?,
+                Stop::End if time_event.is_some() => {
+                    self.counts.time_events += 1;
+                    self.instance.enter_event_mode()?;
+                    self.mode = Mode::Event;
+                    self.event_update(self.time, false)?;
+                }
+                Stop::End => {}
+            }
         }
         Ok(())
     }
 
-    fn check(&self, status: Result<Fmi2Res, Fmi2Error>, call: &'static str) -> Result<(), Error> {
-        crate::master::check(status, &self.name, call, self.time)
+    fn terminate(&mut self) -> Called {
+        self.instance.terminate()
     }
 
-    fn integration_error(&self, time: f64, message: String) -> Error {
-        Error::Integration {
-            instance: self.name.clone(),
-            time,
-            message,
-        }
+    /// `fmi2Reset`: back to Instantiated, the counts cleared.
+    fn reset(&mut self) -> Called {
+        self.mode = Mode::Setup;
+        self.counts = Counts::default();
+        self.next_event = None;
+        self.last_step = 0.0;
+        self.held_real.clear();
+        self.held_int.clear();
+        self.held_bool.clear();
+        self.instance.reset()
+    }
+
+    fn counts(&self) -> Option<Counts> {
+        Some(self.counts)
     }
 }
 
@@ -680,8 +634,8 @@ struct Reached {
 }
 
 enum DriveError {
-    Fmi(&'static str, Result<Fmi2Res, Fmi2Error>, f64),
-    Solver(String, f64),
+    Fmi(Failed),
+    Solver(String),
     Terminate(f64),
 }
 
@@ -701,7 +655,7 @@ fn drive<Y: Vector>(
     reached: &mut Reached,
 ) -> Result<(), DriveError> {
     let solver_error = |e: differential_equations::error::Error<f64, Y>, t| {
-        DriveError::Solver(format!("the integrator stopped: {e:?}"), t)
+        DriveError::Solver(format!("at t = {t} s: {e:?}"))
     };
     let Integrator { solver, y0 } = integrator;
     let nx = x.len();
@@ -775,10 +729,10 @@ fn drive<Y: Vector>(
             return Ok(());
         }
     }
-    Err(DriveError::Solver(
-        format!("more than {MAX_STEPS_PER_INTERVAL} integrator steps in one communication step"),
-        solver.t(),
-    ))
+    Err(DriveError::Solver(format!(
+        "more than {MAX_STEPS_PER_INTERVAL} integrator steps in one communication step, at t = {} s",
+        solver.t()
+    )))
 }
 
 /// Whether some indicator changed between `z > 0` and `z <= 0` from `before` to `after`.
@@ -791,16 +745,12 @@ fn crossed(before: &[f64], after: &[f64]) -> bool {
 
 /// Sets time `t` and states `y` in the FMU and reads its event indicators into `z`.
 fn evaluate(instance: &mut Instance, t: f64, y: &[f64], z: &mut [f64]) -> Result<(), DriveError> {
-    let ok = |call, status: Result<Fmi2Res, Fmi2Error>| match status {
-        Ok(Fmi2Res::OK | Fmi2Res::Warning) => Ok(()),
-        other => Err(DriveError::Fmi(call, other, t)),
-    };
-    ok("fmi2SetTime", instance.set_time(t))?;
+    instance.set_time(t).map_err(DriveError::Fmi)?;
     if !y.is_empty() {
-        ok("fmi2SetContinuousStates", instance.set_continuous_states(y))?;
+        instance.set_continuous_states(y).map_err(DriveError::Fmi)?;
     }
     if !z.is_empty() {
-        ok("fmi2GetEventIndicators", instance.get_event_indicators(z))?;
+        instance.get_event_indicators(z).map_err(DriveError::Fmi)?;
     }
     Ok(())
 }
@@ -810,6 +760,6 @@ fn completed(instance: &mut Instance, t: f64) -> Result<bool, DriveError> {
     match instance.completed_integrator_step() {
         Ok((_, true)) => Err(DriveError::Terminate(t)),
         Ok((enter, false)) => Ok(enter),
-        Err(e) => Err(DriveError::Fmi("fmi2CompletedIntegratorStep", Err(e), t)),
+        Err(failed) => Err(DriveError::Fmi(failed)),
     }
 }
