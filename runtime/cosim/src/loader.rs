@@ -21,8 +21,6 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::schema::{
     Causality, Fmi2ModelDescription, ScalarVariable, ScalarVariableElement, Variability,
 };
-use fmi::fmi3::import::Fmi3Import;
-use fmi::fmi3::schema::Fmi3ModelDescription;
 use fmi::traits::FmiImport;
 
 use crate::component::Component;
@@ -107,7 +105,7 @@ pub enum ModelDescription<'a> {
     /// An FMI 2.0 model description.
     Fmi2(&'a Fmi2ModelDescription),
     /// An FMI 3.0 model description.
-    Fmi3(&'a Fmi3ModelDescription),
+    Fmi3(&'a crate::loader3::Fmi3Description),
 }
 
 /// The importer of an FMU and its library, held open for the lifetime of the FMU: one handle
@@ -121,8 +119,13 @@ enum Import {
         /// The Model Exchange library when its identifier differs from co-simulation's.
         _me_library: Option<Box<fmi::fmi2::binding::Fmi2Binding>>,
     },
+    /// FMI 3.0 without the `fmi` crate's importer, whose schema refuses valid model
+    /// descriptions (a `unit` on a `<Float64>`): the folder, the model description as
+    /// [`crate::loader3`] reads it and the library's path.
     Fmi3 {
-        import: Fmi3Import,
+        dir: tempfile::TempDir,
+        md: crate::loader3::Fmi3Description,
+        library: PathBuf,
         _library: fmi::fmi3::binding::Fmi3Binding,
     },
 }
@@ -231,12 +234,23 @@ impl Fmu {
                     c_identifier(cs_identifier.clone().or(me_identifier.clone())).map_err(fail)?;
                 let platforms = list_platforms(import.archive_path());
                 let platform = platform_folder().unwrap_or("unknown");
-                let binding =
-                    open_library(&import, &identifier, platform, &platforms).map_err(fail)?;
+                let (binding, _) = open_library(
+                    import.archive_path(),
+                    &identifier,
+                    platform,
+                    &platforms,
+                    |_| import.binding(&identifier).map_err(|e| e.to_string()),
+                )
+                .map_err(fail)?;
                 let me_binding = match &me_identifier {
-                    Some(me) if *me != identifier => Some(Box::new(
-                        open_library(&import, me, platform, &platforms).map_err(fail)?,
-                    )),
+                    Some(me) if *me != identifier => {
+                        let (me_binding, _) =
+                            open_library(import.archive_path(), me, platform, &platforms, |_| {
+                                import.binding(me).map_err(|e| e.to_string())
+                            })
+                            .map_err(fail)?;
+                        Some(Box::new(me_binding))
+                    }
                     _ => None,
                 };
                 if cs_identifier.is_some()
@@ -273,26 +287,32 @@ impl Fmu {
                 )
             }
             FmiVersion::Fmi3 => {
-                let import = <Fmi3Import as FmiImport>::new(dir, &xml).map_err(bad_xml)?;
-                let md = import.model_description();
+                let md = crate::loader3::Fmi3Description::read(&doc).map_err(fail)?;
                 let identifier = c_identifier(
-                    md.co_simulation
-                        .as_ref()
-                        .map(|cs| cs.model_identifier.clone()),
+                    md.co_simulation_attribute("modelIdentifier")
+                        .map(str::to_owned),
                 )
                 .map_err(fail)?;
                 let variables = crate::loader3::variables(&doc).map_err(fail)?;
                 let feedthrough = crate::loader3::feedthrough(&doc, &variables);
-                let platforms = list_platforms(import.archive_path());
+                let platforms = list_platforms(dir.path());
                 let platform = platform_folder3().unwrap_or("unknown");
-                let binding =
-                    open_library(&import, &identifier, platform, &platforms).map_err(fail)?;
+                let (binding, library) = open_library(
+                    dir.path(),
+                    &identifier,
+                    platform,
+                    &platforms,
+                    crate::instance3::open,
+                )
+                .map_err(fail)?;
                 if let Some(missing) = crate::loader3::missing_function(&binding) {
                     return Err(fail(FmuProblem::MissingFunction(missing)));
                 }
                 (
                     Import::Fmi3 {
-                        import,
+                        dir,
+                        md,
+                        library,
                         _library: binding,
                     },
                     identifier,
@@ -328,7 +348,7 @@ impl Fmu {
     pub fn model_description(&self) -> ModelDescription<'_> {
         match &self.import {
             Import::Fmi2 { import: i, .. } => ModelDescription::Fmi2(i.model_description()),
-            Import::Fmi3 { import: i, .. } => ModelDescription::Fmi3(i.model_description()),
+            Import::Fmi3 { md, .. } => ModelDescription::Fmi3(md),
         }
     }
 
@@ -360,10 +380,9 @@ impl Fmu {
                 .co_simulation
                 .as_ref()
                 .and_then(|cs| cs.can_be_instantiated_only_once_per_process),
-            ModelDescription::Fmi3(md) => md
-                .co_simulation
-                .as_ref()
-                .and_then(|cs| cs.can_be_instantiated_only_once_per_process),
+            ModelDescription::Fmi3(md) => {
+                md.co_simulation_flag("canBeInstantiatedOnlyOncePerProcess")
+            }
         }
         .unwrap_or(false)
     }
@@ -373,7 +392,8 @@ impl Fmu {
     pub fn has_interface(&self, interface: Interface) -> bool {
         match (interface, self.model_description()) {
             (Interface::CoSimulation, ModelDescription::Fmi2(md)) => md.co_simulation.is_some(),
-            (Interface::CoSimulation, ModelDescription::Fmi3(md)) => md.co_simulation.is_some(),
+            // check_root made sure an FMI 3.0 FMU has <CoSimulation>.
+            (Interface::CoSimulation, ModelDescription::Fmi3(_)) => true,
             (Interface::ModelExchange, _) => self.me_identifier.is_some(),
         }
     }
@@ -432,7 +452,7 @@ impl Fmu {
     pub fn default_tolerance(&self) -> Option<f64> {
         match self.model_description() {
             ModelDescription::Fmi2(md) => md.default_experiment.as_ref()?.tolerance,
-            ModelDescription::Fmi3(md) => md.default_experiment.as_ref()?.tolerance,
+            ModelDescription::Fmi3(md) => md.default_experiment?[3],
         }
     }
 
@@ -481,11 +501,7 @@ impl Fmu {
     pub fn has_event_mode(&self) -> bool {
         match self.model_description() {
             ModelDescription::Fmi2(_) => false,
-            ModelDescription::Fmi3(md) => md
-                .co_simulation
-                .as_ref()
-                .and_then(|cs| cs.has_event_mode)
-                .unwrap_or(false),
+            ModelDescription::Fmi3(md) => md.co_simulation_flag("hasEventMode").unwrap_or(false),
         }
     }
 
@@ -565,7 +581,7 @@ impl Fmu {
                     InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
                 })
             }
-            Import::Fmi3 { import, .. } => {
+            Import::Fmi3 { dir, library, .. } => {
                 let event_mode = self.feedthrough;
                 if event_mode && !self.has_event_mode() {
                     return Err(Error::fmu(
@@ -573,8 +589,8 @@ impl Fmu {
                         FmuProblem::FeedthroughWithoutEventMode,
                     ));
                 }
-                let binding = import.binding(&self.identifier).map_err(|_| fail())?;
-                let mut resources = std::path::absolute(import.resource_path())
+                let binding = crate::instance3::open(library).map_err(|_| fail())?;
+                let mut resources = std::path::absolute(dir.path().join("resources"))
                     .map_err(|_| fail())?
                     .to_string_lossy()
                     .into_owned();
@@ -686,18 +702,16 @@ fn c_identifier(identifier: Option<String>) -> Result<String, FmuProblem> {
 
 /// Opens the library of `identifier` in `binaries/<platform>/` once its ELF headers are
 /// checked.
-fn open_library<I: FmiImport>(
-    import: &I,
+/// `open` opens it (the `fmi` crate's binding) and gives the dynamic loader's message on failure.
+fn open_library<B>(
+    root: &Path,
     identifier: &str,
     platform: &str,
     platforms: &[String],
-) -> Result<I::Binding, FmuProblem> {
+    open: impl FnOnce(&Path) -> Result<B, String>,
+) -> Result<(B, PathBuf), FmuProblem> {
     let file = format!("{identifier}{}", std::env::consts::DLL_SUFFIX);
-    let lib = import
-        .archive_path()
-        .join("binaries")
-        .join(platform)
-        .join(&file);
+    let lib = root.join("binaries").join(platform).join(&file);
     if !lib.is_file() {
         let available = if platforms.is_empty() {
             "no binaries".to_owned()
@@ -722,8 +736,8 @@ fn open_library<I: FmiImport>(
             reason,
         });
     }
-    import.binding(identifier).map_err(|e| {
-        let reason = one_line(&e.to_string());
+    let binding = open(&lib).map_err(|e| {
+        let reason = one_line(&e);
         // The loader's message repeats the temporary path; the error names the FMU already.
         let reason = reason.replace(&format!("{}: ", lib.display()), "");
         FmuProblem::Load {
@@ -731,7 +745,8 @@ fn open_library<I: FmiImport>(
             file: file.clone(),
             reason,
         }
-    })
+    })?;
+    Ok((binding, lib))
 }
 
 /// Reads what the `fmi` crate's schema does not keep: units and output dependencies.

@@ -32,18 +32,41 @@ fn compile_decay(identifier: &str, gain: f64) -> PathBuf {
 /// `decay.c` compiled with the extra compiler arguments `defines` (`-DLOG_STATUS=5`,
 /// `-DMARKER="..."`) into `<identifier>.so`, in a folder of its own.
 pub fn decay_library_with(identifier: &str, defines: &[String]) -> PathBuf {
-    c_library("decay.c", DECAY_C, identifier, defines)
+    compile_library(DECAY_C, identifier, defines)
+}
+
+/// Source of the FMI 3.0 test FMU `Decay3` (the model of `Decay`, with Event Mode).
+pub const DECAY3_C: &str = include_str!("../data/decay3.c");
+/// Model description of `Decay3`.
+pub const DECAY3_XML: &str = include_str!("../data/decay3.xml");
+
+/// `decay3.c` compiled with `defines` (`-DLOG_STATUS=7`, `-DOMIT_DO_STEP`) into
+/// `<identifier>.so`, in a folder of its own.
+pub fn decay3_library_with(identifier: &str, defines: &[String]) -> PathBuf {
+    compile_library(DECAY3_C, identifier, defines)
+}
+
+/// `Decay3.fmu` in `dir` (FMI 3.0: `binaries/x86_64-linux/Decay3.so`), compiled with `defines`.
+pub fn decay3_fmu_with(dir: &Path, defines: &[String]) -> PathBuf {
+    let tag: String = defines
+        .iter()
+        .flat_map(|d| d.chars())
+        .filter(char::is_ascii_alphanumeric)
+        .collect();
+    let lib = decay3_library_with(&format!("Decay3{tag}"), defines);
+    decay_fmu_with(
+        dir,
+        "Decay3.fmu",
+        DECAY3_XML,
+        "binaries/x86_64-linux/Decay3.so",
+        &std::fs::read(lib).unwrap(),
+    )
 }
 
 /// Source of the Model Exchange test FMU `Ball` (a bouncing ball with a timed kick).
 pub const BALL_C: &str = include_str!("../data/ball.c");
 /// Model description of `Ball`.
 pub const BALL_XML: &str = include_str!("../data/ball.xml");
-
-/// `ball.c` compiled with the extra compiler arguments `defines` into `<identifier>.so`.
-pub fn ball_library_with(identifier: &str, defines: &[String]) -> PathBuf {
-    c_library("ball.c", BALL_C, identifier, defines)
-}
 
 /// A `Ball.fmu` in `dir` named `name`, with the model description `xml` and `ball.c` compiled
 /// with `defines`.
@@ -56,17 +79,22 @@ pub fn ball_fmu_with(dir: &Path, name: &str, xml: &str, defines: &[String]) -> P
     // Tests run in parallel threads: each compiles into a folder of its own.
     static BUILDS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let build = BUILDS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let lib = std::fs::read(ball_library_with(&format!("Ball{tag}_{build}"), defines)).unwrap();
-    decay_fmu_with(dir, name, xml, "binaries/linux64/Ball.so", &lib)
+    let lib = compile_library(BALL_C, &format!("Ball{tag}_{build}"), defines);
+    decay_fmu_with(
+        dir,
+        name,
+        xml,
+        "binaries/linux64/Ball.so",
+        &std::fs::read(lib).unwrap(),
+    )
 }
 
-/// The C source `source` (file name `file`) compiled with the extra compiler arguments
-/// `defines` into `<identifier>.so`, in a folder of its own.
-fn c_library(file: &str, source: &str, identifier: &str, defines: &[String]) -> PathBuf {
+/// `source` (a C file) compiled with `defines` into `<identifier>.so`, in a folder of its own.
+fn compile_library(source: &str, identifier: &str, defines: &[String]) -> PathBuf {
     let dir =
         Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{identifier}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let src = dir.join(file);
+    let src = dir.join("source.c");
     std::fs::write(&src, source).unwrap();
     let lib = dir.join(format!("{identifier}.so"));
     let target = format!("{}-unknown-linux-gnu", std::env::consts::ARCH);
@@ -93,7 +121,7 @@ fn c_library(file: &str, source: &str, identifier: &str, defines: &[String]) -> 
         .arg(&src)
         .status()
         .expect("the C compiler starts");
-    assert!(status.success(), "{file} compiles");
+    assert!(status.success(), "{identifier}: the C source compiles");
     lib
 }
 
@@ -188,6 +216,11 @@ pub fn fmu_dir() -> &'static Path {
         assert!(status.success(), "the packager builds every FMU");
         workspace().join("target/fmu")
     })
+}
+
+/// `target/fmu3`, the FMI 3.0 FMUs, packed by the same run as [`fmu_dir`].
+pub fn fmu3_dir() -> PathBuf {
+    fmu_dir().with_file_name("fmu3")
 }
 
 /// Runs `script` with the test suite's venv Python (made by `bash tests/setup.sh`), which must
