@@ -1,5 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PamPlant" guid="{af28835a-195d-9a75-4a2c-d871e83b6466}" description="Three-element pneumatic artificial muscle lifting a load: M y&apos;&apos; + B y&apos; + K y = F0 + F1 p - M g + F_ext, with the spring switch at p0, the inflation/deflation damping switch, optional pressure lag and saturation" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PamPlant" guid="{c4555786-2bf3-6616-3100-f4327927a3e5}" description="Three-element pneumatic artificial muscle lifting a load: M y&apos;&apos; + B y&apos; + K y = F0 + F1 p - M g + F_ext, with the spring switch at p0, the inflation/deflation damping switch, optional pressure lag and saturation" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="3">
+  <ModelExchange modelIdentifier="PamPlant" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <CoSimulation modelIdentifier="PamPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s"><BaseUnit s="1"/></Unit>
@@ -14,6 +15,7 @@
     <Unit name="N.s/m"><BaseUnit kg="1" s="-1"/></Unit>
     <Unit name="N/(m.Pa)"><BaseUnit m="1"/></Unit>
     <Unit name="N.s/(m.Pa)"><BaseUnit m="1" s="1"/></Unit>
+    <Unit name="Pa/s"><BaseUnit kg="1" m="-1" s="-3"/></Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Initialization, synthesis results and other events"/>
@@ -31,11 +33,11 @@
     <ScalarVariable name="F_ext" valueReference="1" description="External force on the load, positive along y" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="y" valueReference="2" description="Contraction of the muscle (positive when it shortens)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="y" valueReference="2" description="Contraction of the muscle (positive when it shortens); a continuous state" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.01"/>
     </ScalarVariable>
-    <ScalarVariable name="v" valueReference="3" description="Contraction velocity dy/dt" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="v" valueReference="3" description="Contraction velocity dy/dt; a continuous state" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="3" nominal="0.1"/>
     </ScalarVariable>
     <ScalarVariable name="p" valueReference="4" description="Chamber pressure (gauge)" causality="output" variability="continuous" initial="calculated">
       <Real unit="Pa"/>
@@ -106,21 +108,47 @@
     <ScalarVariable name="v_start" valueReference="26" description="Initial contraction velocity" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
+    <ScalarVariable name="p_lag" valueReference="27" description="Chamber pressure as the state of the pressure lag (Model Exchange); constant when tau_p = 0" causality="local" variability="continuous" initial="calculated">
+      <Real unit="Pa" nominal="100000"/>
+    </ScalarVariable>
+    <ScalarVariable name="a" valueReference="28" description="Contraction acceleration dv/dt (eqs 1-7)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="4"/>
+    </ScalarVariable>
+    <ScalarVariable name="p_lag_rate" valueReference="29" description="dp_lag/dt = (sat(p_cmd) - p_lag) / tau_p, 0 when tau_p = 0" causality="local" variability="continuous" initial="calculated">
+      <Real unit="Pa/s" derivative="28"/>
+    </ScalarVariable>
+    <ScalarVariable name="z_reversal" valueReference="30" description="Event indicator of the damping switch under damping_rule = 0: the velocity (1 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="z_spring" valueReference="31" description="Event indicator of the spring switch: p - p0" causality="local" variability="continuous" initial="calculated">
+      <Real unit="Pa"/>
+    </ScalarVariable>
+    <ScalarVariable name="z_inflation" valueReference="32" description="Event indicator of the damping switch under damping_rule = 1: sat(p_cmd) - p_lag (1 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="Pa"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="3" dependencies="" dependenciesKind=""/>
-      <Unknown index="4" dependencies="" dependenciesKind=""/>
-      <Unknown index="5" dependencies="" dependenciesKind=""/>
+      <Unknown index="3" dependencies="3" dependenciesKind="dependent"/>
+      <Unknown index="4" dependencies="4" dependenciesKind="dependent"/>
+      <Unknown index="5" dependencies="28" dependenciesKind="dependent"/>
       <Unknown index="6" dependencies="" dependenciesKind=""/>
-      <Unknown index="7" dependencies="" dependenciesKind=""/>
+      <Unknown index="7" dependencies="28" dependenciesKind="dependent"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="4" dependencies="4" dependenciesKind="dependent"/>
+      <Unknown index="29" dependencies="1 2 3 4 28" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="30" dependencies="1 28" dependenciesKind="dependent dependent"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="3"/>
       <Unknown index="4"/>
       <Unknown index="5"/>
       <Unknown index="6"/>
       <Unknown index="7"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -6,7 +6,9 @@
     p' = (sat(p_cmd) - p) / tau_p  if tau_p > 0,  else  p = sat(p_cmd),  sat to [p_min, p_max]
 
 The plant starts at rest at y_start with the holding pressure. Each communication interval is
-integrated on its own with the input held, and the right-hand side is smooth between two events:
+integrated on its own with the input held (`simulate`), or with the input a given function of
+time (`simulate_continuous`, for Model Exchange: then without a lag the p0 crossing is the
+input's), and the right-hand side is smooth between two events:
 a velocity reversal or a crossing of p0 ends the integration at the located root and it restarts
 there with the other branch. Without that split a stiff solver would step over the kinks, and the
 reference would be no better than the integrator under test.
@@ -17,6 +19,7 @@ This module shares no code with the FMU: it is what the FMU is checked against.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -159,30 +162,43 @@ class Trajectory:
 
 
 def _integrate_interval(params: PlantParams, t0: float, t1: float, state: np.ndarray,
-                        p_cmd: float, f_ext: float) -> tuple[np.ndarray, int]:
-    """State at t1 from state = (y, v, p) at t0 under the held inputs; also the number of events."""
+                        p_cmd: float | Callable[[float], float],
+                        f_ext: float) -> tuple[np.ndarray, int]:
+    """State at t1 from state = (y, v, p) at t0 under the held inputs, or under the saturated
+    command p_cmd(t) when it is a function; also the number of events."""
     lag = params.tau_p > 0.0
+    held = not callable(p_cmd)
+    command: Callable[[float], float] = (lambda _t: p_cmd) if held else p_cmd
     t, x = t0, state.copy()
-    up = _moving_up(params, x[0], x[1], x[2], p_cmd, f_ext)
+
+    def pressure(t: float, z: np.ndarray) -> float:
+        """The state p, or without a lag under a continuous input the command itself."""
+        return z[2] if lag or held else command(t)
+
+    up = _moving_up(params, x[0], x[1], pressure(t, x), command(t), f_ext)
     # On p = p0 the branch is the one the pressure moves into.
-    high = x[2] > params.p0 or (x[2] == params.p0 and lag and p_cmd > params.p0)
+    high = pressure(t, x) > params.p0 or (x[2] == params.p0 and lag and command(t) > params.p0)
     m = params.M
     bias = params.F0 - m * params.g + f_ext
     for events in range(MAX_EVENTS_PER_INTERVAL + 1):
         k0, k1 = (params.K10, params.K11) if high else (params.K20, params.K21)
         b0, b1 = params.damping(up)
 
-        def rhs(_t: float, z: np.ndarray) -> np.ndarray:
-            y, v, p = z
+        def rhs(t: float, z: np.ndarray) -> np.ndarray:
+            y, v, _ = z
+            p = pressure(t, z)
             a = (bias + params.F1 * p - (b0 + b1 * p) * v - (k0 + k1 * p) * y) / m
-            dp = (p_cmd - p) / params.tau_p if lag else 0.0
+            dp = (command(t) - p) / params.tau_p if lag else 0.0
             return np.array([v, a, dp])
 
-        def jac(_t: float, z: np.ndarray) -> np.ndarray:
-            y, v, p = z
+        def jac(t: float, z: np.ndarray) -> np.ndarray:
+            y, v, _ = z
+            p = pressure(t, z)
+            dp_state = 1.0 if lag or held else 0.0
             return np.array([
                 [0.0, 1.0, 0.0],
-                [-(k0 + k1 * p) / m, -(b0 + b1 * p) / m, (params.F1 - b1 * v - k1 * y) / m],
+                [-(k0 + k1 * p) / m, -(b0 + b1 * p) / m,
+                 dp_state * (params.F1 - b1 * v - k1 * y) / m],
                 [0.0, 0.0, -1.0 / params.tau_p if lag else 0.0],
             ])
 
@@ -192,14 +208,14 @@ def _integrate_interval(params: PlantParams, t0: float, t1: float, state: np.nda
         reversal.terminal = True
         reversal.direction = -1.0 if up else 1.0
 
-        def p0_crossing(_t: float, z: np.ndarray) -> float:
-            return z[2] - params.p0
+        def p0_crossing(t: float, z: np.ndarray) -> float:
+            return pressure(t, z) - params.p0
 
         p0_crossing.terminal = True
         p0_crossing.direction = -1.0 if high else 1.0
 
         sol = solve_ivp(rhs, (t, t1), x, method=_Radau, rtol=RTOL, atol=ATOL, jac=jac,
-                        events=[reversal, p0_crossing] if lag else [reversal])
+                        events=[reversal, p0_crossing] if lag or not held else [reversal])
         if sol.status == -1:
             raise RuntimeError(f"Radau failed on [{t}, {t1}]: {sol.message}")
         if sol.status == 0:
@@ -237,6 +253,28 @@ def simulate(params: PlantParams, p_cmd: np.ndarray, h: float,
             x[2] = cmd
         out[k + 1], e = _integrate_interval(params, float(t[k]), float(t[k + 1]), x, cmd,
                                             float(f_ext[k]))
+        events += e
+    return Trajectory(t=t, y=out[:, 0], v=out[:, 1], p=out[:, 2], events=events)
+
+
+def simulate_continuous(params: PlantParams, p_cmd: Callable[[float], float], h: float,
+                        steps: int) -> Trajectory:
+    """Trajectory under the input p_cmd(t) (F_ext = 0), sampled at t_k = k h, k = 0 .. steps: what
+    a Model Exchange importer integrates when it hands the FMU the input at every time it sets."""
+    t = np.arange(steps + 1) * h
+    out = np.empty((steps + 1, 3))
+
+    def command(time: float) -> float:
+        return params.saturate(float(p_cmd(time)))
+
+    p_start = params.saturate(holding_pressure(params, params.y_start))
+    out[0] = (params.y_start, params.v_start, p_start if params.tau_p > 0.0 else command(0.0))
+    events = 0
+    for k in range(steps):
+        out[k + 1], e = _integrate_interval(params, float(t[k]), float(t[k + 1]), out[k], command,
+                                            0.0)
+        if params.tau_p == 0.0:
+            out[k + 1, 2] = command(float(t[k + 1]))
         events += e
     return Trajectory(t=t, y=out[:, 0], v=out[:, 1], p=out[:, 2], events=events)
 

@@ -7,73 +7,26 @@ use std::path::PathBuf;
 use fmi_sys::fmi2 as sys;
 
 use crate::Model;
-use crate::instance::{CallResult, Failure, Instance, Phase, Snapshot, allowed};
+use crate::instance::{CallResult, Failure, Instance, Interface, Mask, Snapshot, allowed};
 use crate::logger::{Level, Log};
 use crate::panic::catch;
 use crate::xml::guid;
 
-const OK: sys::fmi2Status = sys::fmi2Status_fmi2OK;
-const DISCARD: sys::fmi2Status = sys::fmi2Status_fmi2Discard;
-const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
-const FATAL: sys::fmi2Status = sys::fmi2Status_fmi2Fatal;
+use crate::exchange as me;
+use crate::guard::{DISCARD, OK, guard};
 
-/// The common guard of every call on an instance: pointer check, state check, panic
-/// containment, status and log message.
+/// The guard of every FMI 2.0 call on an instance.
 ///
 /// # Safety
 /// `c` is null or a pointer returned by `instantiate::<M>` and not yet freed.
 unsafe fn call<M: Model>(
     c: sys::fmi2Component,
     function: &str,
-    mask: u8,
+    mask: Mask,
     body: impl FnOnce(&mut Instance<M>) -> CallResult<sys::fmi2Status>,
 ) -> sys::fmi2Status {
-    let ptr = c.cast::<Instance<M>>();
-    if ptr.is_null() {
-        return ERROR;
-    }
-    // SAFETY: by the contract above `ptr` points to a live instance; calls on one instance are
-    // serialized by the master (FMI 2.0), so this is the only reference.
-    let instance = unsafe { &mut *ptr };
-    if !instance.is_valid() {
-        return ERROR;
-    }
-    if let Err(failure) = instance.check_phase(mask) {
-        return report(instance, function, failure);
-    }
-    match catch(|| body(&mut *instance)) {
-        Ok(Ok(status)) => status,
-        Ok(Err(failure)) => report(instance, function, failure),
-        Err(panic) => contain(instance, function, &panic),
-    }
-}
-
-/// Logs a failed call; a model failure leaves the instance in the error state.
-#[cold]
-#[inline(never)]
-fn report<M: Model>(
-    instance: &mut Instance<M>,
-    function: &str,
-    failure: Failure,
-) -> sys::fmi2Status {
-    match failure {
-        Failure::Refused(message) => instance.error(function, &message),
-        Failure::Model(message) => {
-            instance.error(function, &message);
-            instance.fail();
-        }
-    }
-    ERROR
-}
-
-/// Logs a panic caught at the boundary and makes the instance unusable.
-#[cold]
-#[inline(never)]
-fn contain<M: Model>(instance: &mut Instance<M>, function: &str, panic: &str) -> sys::fmi2Status {
-    instance.phase = Phase::Fatal;
-    let text = format!("{function}: internal error, instance unusable: {panic}");
-    instance.log.message(Level::Fatal, &text);
-    FATAL
+    // SAFETY: forwarded contract.
+    unsafe { guard::<Instance<M>>(c, function, mask, body) }
 }
 
 #[inline]
@@ -251,12 +204,21 @@ pub unsafe fn instantiate<M: Model>(
         if name.is_none() {
             return Err("instanceName is null or empty".into());
         }
-        if fmu_type != sys::fmi2Type_fmi2CoSimulation {
-            return Err(format!(
-                "{} supports co-simulation only; fmuType {fmu_type} is not fmi2CoSimulation",
-                M::INFO.model_identifier
-            ));
-        }
+        let interface = match fmu_type {
+            sys::fmi2Type_fmi2CoSimulation => Interface::CoSimulation,
+            sys::fmi2Type_fmi2ModelExchange if M::INFO.model_exchange => Interface::ModelExchange,
+            sys::fmi2Type_fmi2ModelExchange => {
+                return Err(format!(
+                    "{} supports co-simulation only; fmuType fmi2ModelExchange is refused",
+                    M::INFO.model_identifier
+                ));
+            }
+            other => {
+                return Err(format!(
+                    "fmuType {other} is neither fmi2ModelExchange nor fmi2CoSimulation"
+                ));
+            }
+        };
         let expected = guid(M::INFO);
         match cstr(fmu_guid).map(|g| g.to_string_lossy().into_owned()) {
             Some(g) if g == expected => {}
@@ -266,7 +228,7 @@ pub unsafe fn instantiate<M: Model>(
         // No model of this project reads resources, but the location must still be a usable URI.
         let uri = cstr(resource_location).ok_or("fmuResourceLocation is a null pointer")?;
         resource_dir(&uri.to_string_lossy())?;
-        Ok(Instance::new(log.clone()))
+        Ok(Instance::new(log.clone(), interface))
     });
     match result {
         Ok(Ok(instance)) => Box::into_raw(Box::new(instance)).cast(),
@@ -284,29 +246,13 @@ pub unsafe fn instantiate<M: Model>(
     }
 }
 
-/// `fmi2FreeInstance`.
-///
-/// A pointer freed already cannot be checked soundly: reading the block after its release is
-/// undefined behaviour, whatever the magic word holds. FMI 2.0 (section 2.1.5) makes a second
-/// free the master's error, so no test calls it; the cleared magic word is only a best effort.
+/// `fmi2FreeInstance` (see [`crate::guard::free`]).
 ///
 /// # Safety
 /// `c` is null or a pointer returned by `instantiate::<M>` and not yet freed.
 pub unsafe fn free_instance<M: Model>(c: sys::fmi2Component) {
-    let ptr = c.cast::<Instance<M>>();
-    if ptr.is_null() {
-        return;
-    }
-    // SAFETY: a live instance by the contract; the magic word catches most stale pointers, and
-    // clearing it before the memory is released makes a second free of the same pointer a no-op
-    // as long as the allocator has not reused the block.
-    unsafe {
-        if !(*ptr).is_valid() {
-            return;
-        }
-        (*ptr).invalidate();
-        let _ = catch(|| drop(Box::from_raw(ptr)));
-    }
+    // SAFETY: forwarded contract.
+    unsafe { crate::guard::free::<Instance<M>>(c) }
 }
 
 /// `fmi2SetDebugLogging`.
@@ -524,8 +470,7 @@ pub unsafe fn set_fmu_state<M: Model>(
     unsafe {
         call::<M>(c, "fmi2SetFMUstate", allowed::ANY, |inst| {
             let snapshot = inst.state(state.cast())?.clone();
-            inst.restore(&snapshot);
-            Ok(OK)
+            ok(inst.restore(&snapshot))
         })
     }
 }
@@ -833,6 +778,141 @@ pub unsafe fn get_string_status<M: Model>(
         })
     }
 }
+
+/// `fmi2EnterEventMode`.
+///
+/// # Safety
+/// As for every call on an instance.
+pub unsafe fn enter_event_mode<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { me::enter_event_mode::<Instance<M>>(c, "fmi2EnterEventMode", allowed::ENTER_EVENT) }
+}
+
+/// `fmi2NewDiscreteStates`: one call settles the event (`newDiscreteStatesNeeded` is false).
+///
+/// # Safety
+/// As for every call on an instance; `info` is writable.
+pub unsafe fn new_discrete_states<M: Model>(
+    c: sys::fmi2Component,
+    info: *mut sys::fmi2EventInfo,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2NewDiscreteStates", allowed::EVENT, |inst| {
+            let info = out(info, "fmi2EventInfo")?;
+            let update = inst.new_discrete_states()?;
+            *info = sys::fmi2EventInfo {
+                newDiscreteStatesNeeded: 0,
+                terminateSimulation: 0,
+                nominalsOfContinuousStatesChanged: 0,
+                valuesOfContinuousStatesChanged: i32::from(update.states_changed),
+                nextEventTimeDefined: i32::from(update.next_event_time.is_some()),
+                nextEventTime: update.next_event_time.unwrap_or(0.0),
+            };
+            Ok(OK)
+        })
+    }
+}
+
+/// `fmi2EnterContinuousTimeMode`.
+///
+/// # Safety
+/// As for every call on an instance.
+pub unsafe fn enter_continuous_time_mode<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        me::enter_continuous_time_mode::<Instance<M>>(
+            c,
+            "fmi2EnterContinuousTimeMode",
+            allowed::EVENT,
+        )
+    }
+}
+
+/// `fmi2CompletedIntegratorStep`.
+///
+/// # Safety
+/// As for every call on an instance; both out-pointers writable.
+pub unsafe fn completed_integrator_step<M: Model>(
+    c: sys::fmi2Component,
+    enter_event_mode: *mut sys::fmi2Boolean,
+    terminate_simulation: *mut sys::fmi2Boolean,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        me::completed_integrator_step::<Instance<M>, _>(
+            c,
+            "fmi2CompletedIntegratorStep",
+            allowed::CONTINUOUS_TIME,
+            enter_event_mode,
+            terminate_simulation,
+        )
+    }
+}
+
+/// `fmi2SetTime`.
+///
+/// # Safety
+/// As for every call on an instance.
+pub unsafe fn set_time<M: Model>(c: sys::fmi2Component, time: f64) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { me::set_time::<Instance<M>>(c, "fmi2SetTime", allowed::SET_TIME, time) }
+}
+
+/// `fmi2SetContinuousStates`.
+///
+/// # Safety
+/// As for every call on an instance; `x` points to `nx` values.
+pub unsafe fn set_continuous_states<M: Model>(
+    c: sys::fmi2Component,
+    x: *const f64,
+    nx: usize,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        me::set_continuous_states::<Instance<M>>(
+            c,
+            "fmi2SetContinuousStates",
+            allowed::CONTINUOUS_TIME,
+            x,
+            nx,
+        )
+    }
+}
+
+macro_rules! vector_call {
+    ($(#[$doc:meta])* $fn_name:ident, $c_name:literal, $mask:expr, $which:ident) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// As for every call on an instance; `values` points to `n` writable values.
+        pub unsafe fn $fn_name<M: Model>(
+            c: sys::fmi2Component,
+            values: *mut f64,
+            n: usize,
+        ) -> sys::fmi2Status {
+            // SAFETY: forwarded contract.
+            unsafe { me::get_vector::<Instance<M>>(c, $c_name, $mask, me::Vector::$which, values, n) }
+        }
+    };
+}
+
+vector_call!(
+    /// `fmi2GetContinuousStates`.
+    get_continuous_states, "fmi2GetContinuousStates", allowed::EVENT_INDICATORS, States
+);
+vector_call!(
+    /// `fmi2GetDerivatives`.
+    get_derivatives, "fmi2GetDerivatives", allowed::DERIVATIVES, Derivatives
+);
+vector_call!(
+    /// `fmi2GetEventIndicators`.
+    get_event_indicators, "fmi2GetEventIndicators", allowed::EVENT_INDICATORS, EventIndicators
+);
+vector_call!(
+    /// `fmi2GetNominalsOfContinuousStates`.
+    get_nominals_of_continuous_states, "fmi2GetNominalsOfContinuousStates", allowed::NOMINALS, Nominals
+);
 
 #[cfg(test)]
 mod tests {

@@ -3,13 +3,14 @@
 
 use std::ffi::{CStr, CString};
 
-use crate::Model;
 use crate::logger::{Level, Log};
 use crate::state::{StateError, StateReader, StateWriter};
 use crate::variables::{Type, Values, Variable};
 use crate::xml::interface_hash;
+use crate::{EventUpdate, Model};
 
-/// The states of the FMI 2.0 co-simulation state machine that this FMU can be in.
+/// The states of the FMI 2.0 and 3.0 state machines (co-simulation and Model Exchange) that an
+/// instance can be in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Phase {
     Instantiated,
@@ -18,8 +19,10 @@ pub(crate) enum Phase {
     Terminated,
     Error,
     Fatal,
-    /// FMI 3.0's Event Mode of co-simulation; FMI 2.0 never enters it.
+    /// Model Exchange's Event Mode, and FMI 3.0's Event Mode of co-simulation.
     EventMode,
+    /// Model Exchange's Continuous-Time Mode.
+    ContinuousTimeMode,
 }
 
 impl Phase {
@@ -36,12 +39,17 @@ impl Phase {
             Phase::Error => "error",
             Phase::Fatal => "fatal",
             Phase::EventMode => "event mode",
+            Phase::ContinuousTimeMode => "continuous-time mode",
         }
     }
 
-    /// After initialization: inputs and tunable parameters settable, outputs from `update_outputs`.
+    /// After initialization: inputs and tunable parameters settable, outputs from `update_outputs`
+    /// (co-simulation) or `evaluate` (Model Exchange).
     pub(crate) fn initialized(self) -> bool {
-        matches!(self, Phase::StepComplete | Phase::EventMode)
+        matches!(
+            self,
+            Phase::StepComplete | Phase::EventMode | Phase::ContinuousTimeMode
+        )
     }
 
     fn code(self) -> u8 {
@@ -56,44 +64,132 @@ impl Phase {
             Phase::Terminated,
             Phase::Error,
             Phase::EventMode,
+            Phase::ContinuousTimeMode,
         ]
         .into_iter()
         .find(|p| p.code() == code)
     }
 }
 
-/// Sets of phases in which a call is allowed (FMI 2.0, section 4.2.4, figure 10).
-pub(crate) mod allowed {
-    use super::Phase::*;
+/// The interface an instance was made for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
 
-    const fn mask(phases: &[super::Phase]) -> u8 {
+impl Interface {
+    fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "co-simulation",
+            Interface::ModelExchange => "Model Exchange",
+        }
+    }
+}
+
+/// Where a call is allowed: a set of states, and the one interface it belongs to, if it belongs
+/// to one (a Model Exchange function is refused by a co-simulation instance in any state).
+#[derive(Clone, Copy, Debug)]
+pub struct Mask {
+    phases: u8,
+    only: Option<Interface>,
+}
+
+impl Mask {
+    pub(crate) const fn of(phases: &[Phase]) -> Mask {
         let mut m = 0;
         let mut i = 0;
         while i < phases.len() {
             m |= phases[i].bit();
             i += 1;
         }
-        m
+        Mask {
+            phases: m,
+            only: None,
+        }
     }
 
-    pub const ANY: u8 = mask(&[
+    /// The same states, for instances of the interface `interface` only.
+    pub(crate) const fn only(self, interface: Interface) -> Mask {
+        Mask {
+            phases: self.phases,
+            only: Some(interface),
+        }
+    }
+}
+
+/// Sets of phases in which an FMI 2.0 call is allowed (co-simulation: section 4.2.4, figure 10;
+/// Model Exchange: section 3.2.3). The co-simulation states and the Model Exchange states are
+/// disjoint but for the common ones, so one mask serves a function common to both interfaces.
+pub(crate) mod allowed {
+    use super::Interface::{CoSimulation, ModelExchange};
+    use super::Mask;
+    use super::Phase::*;
+
+    pub const ANY: Mask = Mask::of(&[
         Instantiated,
         InitializationMode,
         StepComplete,
+        EventMode,
+        ContinuousTimeMode,
         Terminated,
         Error,
     ]);
-    pub const SETUP: u8 = mask(&[Instantiated]);
-    pub const EXIT_INIT: u8 = mask(&[InitializationMode]);
-    pub const TERMINATE: u8 = mask(&[StepComplete]);
-    pub const GET: u8 = mask(&[InitializationMode, StepComplete, Terminated, Error]);
-    pub const SET: u8 = mask(&[Instantiated, InitializationMode, StepComplete]);
-    pub const DO_STEP: u8 = mask(&[StepComplete]);
-    pub const STATUS: u8 = mask(&[StepComplete, Terminated]);
-    pub const INPUT_DERIVATIVES: u8 = mask(&[Instantiated, InitializationMode, StepComplete]);
-    pub const OUTPUT_DERIVATIVES: u8 = mask(&[StepComplete, Terminated, Error]);
-    pub const DIRECTIONAL: u8 = mask(&[InitializationMode, StepComplete, Terminated, Error]);
-    pub const NONE: u8 = 0;
+    pub const SETUP: Mask = Mask::of(&[Instantiated]);
+    pub const EXIT_INIT: Mask = Mask::of(&[InitializationMode]);
+    pub const TERMINATE: Mask = Mask::of(&[StepComplete, EventMode, ContinuousTimeMode]);
+    pub const GET: Mask = Mask::of(&[
+        InitializationMode,
+        StepComplete,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ]);
+    pub const SET: Mask = Mask::of(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        EventMode,
+        ContinuousTimeMode,
+    ]);
+    pub const DO_STEP: Mask = Mask::of(&[StepComplete]).only(CoSimulation);
+    pub const STATUS: Mask = Mask::of(&[StepComplete, Terminated]).only(CoSimulation);
+    pub const INPUT_DERIVATIVES: Mask =
+        Mask::of(&[Instantiated, InitializationMode, StepComplete]).only(CoSimulation);
+    pub const OUTPUT_DERIVATIVES: Mask =
+        Mask::of(&[StepComplete, Terminated, Error]).only(CoSimulation);
+    pub const DIRECTIONAL: Mask = Mask::of(&[
+        InitializationMode,
+        StepComplete,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ]);
+    pub const NONE: Mask = Mask::of(&[]);
+    pub const ENTER_EVENT: Mask = Mask::of(&[EventMode, ContinuousTimeMode]).only(ModelExchange);
+    pub const EVENT: Mask = Mask::of(&[EventMode]).only(ModelExchange);
+    pub const CONTINUOUS_TIME: Mask = Mask::of(&[ContinuousTimeMode]).only(ModelExchange);
+    pub const SET_TIME: Mask = Mask::of(&[EventMode, ContinuousTimeMode]).only(ModelExchange);
+    pub const EVENT_INDICATORS: Mask = Mask::of(&[
+        InitializationMode,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ])
+    .only(ModelExchange);
+    pub const DERIVATIVES: Mask =
+        Mask::of(&[EventMode, ContinuousTimeMode, Terminated, Error]).only(ModelExchange);
+    pub const NOMINALS: Mask = Mask::of(&[
+        Instantiated,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ])
+    .only(ModelExchange);
 }
 
 /// Why a call failed: a refused call changes nothing; a model failure leaves the instance in the
@@ -113,6 +209,7 @@ fn refuse<T>(message: String) -> CallResult<T> {
 /// Everything an FMU state snapshot holds: the layer's own state, all values, the model.
 #[derive(Clone)]
 pub(crate) struct Snapshot<M: Model> {
+    interface: Interface,
     phase: Phase,
     time: f64,
     stop_time: Option<f64>,
@@ -132,6 +229,7 @@ pub(crate) struct Instance<M: Model> {
     pub(crate) log: Log,
     /// Whose names of states and types the messages use.
     pub(crate) standard: Standard,
+    pub(crate) interface: Interface,
     time: f64,
     stop_time: Option<f64>,
     values: Values,
@@ -157,13 +255,14 @@ fn time_tolerance(time: f64, step: f64) -> f64 {
 }
 
 impl<M: Model> Instance<M> {
-    pub(crate) fn new(log: Log) -> Self {
+    pub(crate) fn new(log: Log, interface: Interface) -> Self {
         Instance {
             magic: INSTANCE_MAGIC,
             info: M::INFO,
             phase: Phase::Instantiated,
             log,
             standard: Standard::Fmi2,
+            interface,
             time: 0.0,
             stop_time: None,
             values: Values::from_table(M::INFO.variables),
@@ -186,9 +285,18 @@ impl<M: Model> Instance<M> {
             .message(Level::Error, &format!("{function}: {message}"));
     }
 
-    /// Checks that `function` may be called in the current phase.
-    pub(crate) fn check_phase(&self, mask: u8) -> CallResult {
-        if self.phase.bit() & mask != 0 {
+    /// Checks that `function` may be called in the current phase, by an instance of this interface.
+    pub(crate) fn check_phase(&self, mask: Mask) -> CallResult {
+        if let Some(interface) = mask.only
+            && interface != self.interface
+        {
+            return refuse(format!(
+                "illegal call sequence: a {} function, but the instance was made for {}",
+                interface.name(),
+                self.interface.name()
+            ));
+        }
+        if self.phase.bit() & mask.phases != 0 {
             Ok(())
         } else {
             refuse(format!(
@@ -239,7 +347,7 @@ impl<M: Model> Instance<M> {
     /// Whether `value` may be stored in `var` now: settable in this phase, finite, in range.
     #[inline]
     fn accepts(&self, var: &Variable, value: f64) -> bool {
-        var.settable(self.phase.initialized())
+        var.settable(self.phase.initialized(), self.continuous_time())
             && value.is_finite()
             && var.min.is_none_or(|min| value >= min)
             && var.max.is_none_or(|max| value <= max)
@@ -249,38 +357,53 @@ impl<M: Model> Instance<M> {
     #[cold]
     #[inline(never)]
     fn refusal(&self, var: &Variable, value: f64) -> Failure {
-        Failure::Refused(if !var.settable(self.phase.initialized()) {
-            format!(
-                "variable {} ({}, {}) cannot be set in state {}",
-                var.name,
-                var.causality_name(),
-                var.variability_name(),
-                self.phase_name()
-            )
-        } else if !value.is_finite() {
-            format!("{} = {value} is not a finite number", var.name)
-        } else if var.min.is_some_and(|min| value < min) {
-            format!(
-                "{} = {value} is below its minimum {}",
-                var.name,
-                var.min.unwrap_or_default()
-            )
-        } else {
-            format!(
-                "{} = {value} is above its maximum {}",
-                var.name,
-                var.max.unwrap_or_default()
-            )
-        })
+        Failure::Refused(
+            if !var.settable(self.phase.initialized(), self.continuous_time()) {
+                format!(
+                    "variable {} ({}, {}) cannot be set in state {}",
+                    var.name,
+                    var.causality_name(),
+                    var.variability_name(),
+                    self.phase_name()
+                )
+            } else if !value.is_finite() {
+                format!("{} = {value} is not a finite number", var.name)
+            } else if var.min.is_some_and(|min| value < min) {
+                format!(
+                    "{} = {value} is below its minimum {}",
+                    var.name,
+                    var.min.unwrap_or_default()
+                )
+            } else {
+                format!(
+                    "{} = {value} is above its maximum {}",
+                    var.name,
+                    var.max.unwrap_or_default()
+                )
+            },
+        )
     }
 
-    /// Brings outputs up to date before a get.
+    fn continuous_time(&self) -> bool {
+        self.phase == Phase::ContinuousTimeMode
+    }
+
+    fn model_exchange(&self) -> bool {
+        self.interface == Interface::ModelExchange
+    }
+
+    /// Brings outputs (and in Model Exchange the derivatives and event indicators) up to date
+    /// before a get.
     fn refresh(&mut self) -> CallResult {
         if !self.stale {
             return Ok(());
         }
+        let exchange = self.model_exchange();
         let result = match self.phase {
             Phase::InitializationMode => self.model.init_outputs(&mut self.values, self.time),
+            Phase::EventMode | Phase::ContinuousTimeMode if exchange => {
+                self.model.evaluate(&mut self.values, self.time)
+            }
             Phase::StepComplete | Phase::EventMode => {
                 self.model.update_outputs(&mut self.values, self.time)
             }
@@ -289,7 +412,11 @@ impl<M: Model> Instance<M> {
         result.map_err(|e| Failure::Model(e.message))?;
         // No NaN or infinity leaves the FMU with fmi2OK: a model driven out of its range (inputs
         // near f64::MAX, a state restored from foreign bytes) fails the call instead.
-        let computed = matches!(self.phase, Phase::InitializationMode | Phase::StepComplete);
+        let computed = match self.phase {
+            Phase::InitializationMode | Phase::StepComplete => true,
+            Phase::EventMode | Phase::ContinuousTimeMode => exchange,
+            _ => false,
+        };
         if let Some(i) = self
             .values
             .reals
@@ -438,7 +565,14 @@ impl<M: Model> Instance<M> {
         self.model
             .exit_initialization(&mut self.values, &self.log)
             .map_err(|e| Failure::Model(e.message))?;
-        self.phase = Phase::StepComplete;
+        self.phase = if self.model_exchange() {
+            self.model
+                .enter_model_exchange(&mut self.values, &self.log)
+                .map_err(|e| Failure::Model(e.message))?;
+            Phase::EventMode
+        } else {
+            Phase::StepComplete
+        };
         self.stale = true;
         Ok(())
     }
@@ -492,6 +626,105 @@ impl<M: Model> Instance<M> {
         self.time
     }
 
+    /// `fmi2SetTime`, `fmi3SetTime`.
+    pub(crate) fn set_time(&mut self, time: f64) -> CallResult {
+        if !time.is_finite() {
+            return refuse(format!("time = {time} is not finite"));
+        }
+        self.time = time;
+        self.stale = true;
+        Ok(())
+    }
+
+    /// Checks the length of a continuous-state or event-indicator vector the importer passed.
+    pub(crate) fn check_length(what: &str, n: usize, expected: usize) -> CallResult {
+        if n == expected {
+            Ok(())
+        } else {
+            refuse(format!(
+                "{what} = {n}, but this FMU has {expected} (the model description's number)"
+            ))
+        }
+    }
+
+    /// `fmi2SetContinuousStates`: every value finite, checked before any is stored.
+    pub(crate) fn set_continuous_states(&mut self, x: &[f64]) -> CallResult {
+        for (vr, value) in M::INFO.states().zip(x) {
+            if !value.is_finite() {
+                return refuse(format!(
+                    "continuous state {} = {value} is not a finite number",
+                    M::INFO.variables[vr as usize].name
+                ));
+            }
+        }
+        for (vr, value) in M::INFO.states().zip(x) {
+            self.values.set_real(vr, *value);
+        }
+        self.stale = true;
+        Ok(())
+    }
+
+    /// `fmi2GetContinuousStates`.
+    pub(crate) fn get_continuous_states(&mut self, out: &mut [f64]) -> CallResult {
+        self.refresh()?;
+        for (vr, slot) in M::INFO.states().zip(out.iter_mut()) {
+            *slot = self.values.real(vr);
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetDerivatives`.
+    pub(crate) fn get_derivatives(&mut self, out: &mut [f64]) -> CallResult {
+        self.refresh()?;
+        for (var, slot) in M::INFO.derivatives().zip(out.iter_mut()) {
+            *slot = self.values.real(var.vr);
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetEventIndicators`.
+    pub(crate) fn get_event_indicators(&mut self, out: &mut [f64]) -> CallResult {
+        self.refresh()?;
+        for (var, slot) in M::INFO.event_indicators().zip(out.iter_mut()) {
+            *slot = self.values.real(var.vr);
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetNominalsOfContinuousStates`: fixed by the table.
+    pub(crate) fn get_nominals(out: &mut [f64]) {
+        for (vr, slot) in M::INFO.states().zip(out.iter_mut()) {
+            *slot = M::INFO.variables[vr as usize].nominal.unwrap_or(1.0);
+        }
+    }
+
+    /// `fmi2EnterEventMode`, `fmi3EnterEventMode` of Model Exchange.
+    pub(crate) fn enter_event_mode(&mut self) {
+        self.phase = Phase::EventMode;
+        self.stale = true;
+    }
+
+    /// `fmi2EnterContinuousTimeMode`.
+    pub(crate) fn enter_continuous_time_mode(&mut self) {
+        self.phase = Phase::ContinuousTimeMode;
+        self.stale = true;
+    }
+
+    /// `fmi2NewDiscreteStates`, `fmi3UpdateDiscreteStates`: the model updates its discrete state
+    /// from the values at the event, computed first; a co-simulation instance has none to update.
+    pub(crate) fn new_discrete_states(&mut self) -> CallResult<EventUpdate> {
+        if !self.model_exchange() {
+            return Ok(EventUpdate::default());
+        }
+        self.refresh()?;
+        let update = self
+            .model
+            .update_discrete_states(&mut self.values, self.time, &self.log)
+            .map_err(|e| Failure::Model(e.message))?;
+        self.stale = true;
+        Ok(update)
+    }
+
     /// Moves the instance to the error state after a model failure.
     pub(crate) fn fail(&mut self) {
         self.phase = Phase::Error;
@@ -499,6 +732,7 @@ impl<M: Model> Instance<M> {
 
     pub(crate) fn snapshot(&self) -> Snapshot<M> {
         Snapshot {
+            interface: self.interface,
             phase: self.phase,
             time: self.time,
             stop_time: self.stop_time,
@@ -547,7 +781,15 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    pub(crate) fn restore(&mut self, snapshot: &Snapshot<M>) {
+    /// Restores an FMU state of an instance of the same interface.
+    pub(crate) fn restore(&mut self, snapshot: &Snapshot<M>) -> CallResult {
+        if snapshot.interface != self.interface {
+            return refuse(format!(
+                "the FMU state was taken from a {} instance, this instance is {}",
+                snapshot.interface.name(),
+                self.interface.name()
+            ));
+        }
         // A state taken through FMI 3.0 in Event Mode is, in FMI 2.0's words, at a communication point.
         self.phase = match (self.standard, snapshot.phase) {
             (Standard::Fmi2, Phase::EventMode) => Phase::StepComplete,
@@ -558,12 +800,14 @@ impl<M: Model> Instance<M> {
         self.values.clone_from(&snapshot.values);
         self.model.clone_from(&snapshot.model);
         self.stale = true;
+        Ok(())
     }
 }
 
 impl<M: Model> Snapshot<M> {
     pub(crate) fn serialize(&self) -> Vec<u8> {
         let mut w = StateWriter::new();
+        w.bool(self.interface == Interface::ModelExchange);
         w.u64(u64::from(self.phase.code()));
         w.f64(self.time);
         w.bool(self.stop_time.is_some());
@@ -588,6 +832,11 @@ impl<M: Model> Snapshot<M> {
 
     pub(crate) fn deserialize(blob: &[u8]) -> Result<Self, StateError> {
         let mut r = StateReader::open(blob, interface_hash(M::INFO))?;
+        let interface = if r.bool("interface")? {
+            Interface::ModelExchange
+        } else {
+            Interface::CoSimulation
+        };
         let phase = u8::try_from(r.u64("phase")?)
             .ok()
             .and_then(Phase::from_code)
@@ -616,6 +865,7 @@ impl<M: Model> Snapshot<M> {
         model.restore(&values, &mut r)?;
         r.finish()?;
         Ok(Snapshot {
+            interface,
             phase,
             time,
             stop_time: has_stop.then_some(stop),

@@ -44,7 +44,9 @@
 
 mod boundary;
 mod declare;
+mod exchange;
 mod fmi3;
+mod guard;
 mod instance;
 mod logger;
 mod macros;
@@ -58,6 +60,7 @@ mod xml;
 pub mod __private {
     pub use crate::boundary::*;
     pub use crate::fmi3::boundary as fmi3;
+    pub use crate::instance::Mask;
     pub use crate::logger::Callback3;
     pub use fmi_sys::fmi2 as sys;
     pub use fmi_sys::fmi3 as sys3;
@@ -90,6 +93,10 @@ pub struct ModelInfo {
     pub extra_units: &'static [Unit],
     /// `DefaultExperiment`: start time, stop time and step size [s].
     pub default_experiment: (f64, f64, f64),
+    /// Whether the FMU also offers Model Exchange (the model implements [`Model::evaluate`] and
+    /// [`Model::update_discrete_states`]); its continuous states, derivatives and event
+    /// indicators are those the table declares (`derivative`, `event_indicator`).
+    pub model_exchange: bool,
 }
 
 impl ModelInfo {
@@ -97,6 +104,40 @@ impl ModelInfo {
     pub fn variable(&self, name: &str) -> Option<&'static Variable> {
         self.variables.iter().find(|v| v.name == name)
     }
+
+    /// The state derivatives, in the order of the continuous-state vector.
+    pub fn derivatives(&self) -> impl Iterator<Item = &'static Variable> + use<> {
+        self.variables.iter().filter(|v| v.derivative.is_some())
+    }
+
+    /// Value references of the continuous states, in the order of the state vector.
+    pub fn states(&self) -> impl Iterator<Item = u32> + use<> {
+        self.derivatives().filter_map(|v| v.derivative)
+    }
+
+    /// Number of continuous states.
+    pub fn state_count(&self) -> usize {
+        self.derivatives().count()
+    }
+
+    /// The event indicators, in the order of the event-indicator vector.
+    pub fn event_indicators(&self) -> impl Iterator<Item = &'static Variable> + use<> {
+        self.variables.iter().filter(|v| v.event_indicator)
+    }
+
+    /// Number of event indicators.
+    pub fn event_indicator_count(&self) -> usize {
+        self.event_indicators().count()
+    }
+}
+
+/// What a Model Exchange event changed ([`Model::update_discrete_states`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventUpdate {
+    /// The model set new values of continuous states (a re-initialization).
+    pub states_changed: bool,
+    /// The time of the next time event, if the model has one.
+    pub next_event_time: Option<f64>,
 }
 
 /// A failure of the model, reported to the importer through the logger with fmi2Error.
@@ -170,4 +211,35 @@ pub trait Model: Clone + Send + 'static {
     /// Reads back what [`Model::save`] wrote; `values` are the variable values of the same state,
     /// already restored, from which the model reads its parameters again.
     fn restore(&mut self, values: &Values, input: &mut StateReader<'_>) -> Result<(), StateError>;
+
+    /// Model Exchange, at the end of initialization (after [`Model::exit_initialization`]): the
+    /// continuous states in `values` hold their initial values; the model sets its discrete
+    /// state (a branch in force) and refuses what it cannot run as Model Exchange.
+    fn enter_model_exchange(&mut self, _values: &mut Values, _log: &Log) -> Result<(), ModelError> {
+        Err(ModelError::new(format!(
+            "{} does not offer Model Exchange",
+            Self::INFO.model_identifier
+        )))
+    }
+
+    /// Model Exchange: computes the state derivatives, the event indicators and the outputs at
+    /// `time` from the continuous states in `values`, the inputs and the discrete state, which
+    /// stays as it is (a solver never integrates across a switch).
+    fn evaluate(&mut self, _values: &mut Values, _time: f64) -> Result<(), ModelError> {
+        Err(ModelError::new(format!(
+            "{} does not offer Model Exchange",
+            Self::INFO.model_identifier
+        )))
+    }
+
+    /// Model Exchange, at an event (`fmi2NewDiscreteStates`, `fmi3UpdateDiscreteStates`): updates
+    /// the discrete state from the values at `time`, which [`Model::evaluate`] computed before.
+    fn update_discrete_states(
+        &mut self,
+        _values: &mut Values,
+        _time: f64,
+        _log: &Log,
+    ) -> Result<EventUpdate, ModelError> {
+        Ok(EventUpdate::default())
+    }
 }

@@ -1,6 +1,7 @@
 //! `export_fmu!`: the exported fmi2 symbols of one FMU.
 
-/// Exports the FMI 2.0 and the FMI 3.0 co-simulation API over a [`Model`](crate::Model) type.
+/// Exports the FMI 2.0 and the FMI 3.0 APIs (co-simulation, and Model Exchange where the model's
+/// [`ModelInfo::model_exchange`](crate::ModelInfo::model_exchange) says so) over a [`Model`](crate::Model) type.
 /// Invoke it once, in the FMU crate's `lib.rs`: `fmi2_export::export_fmu!(MyModel);`
 #[macro_export]
 macro_rules! export_fmu {
@@ -312,6 +313,89 @@ macro_rules! export_fmu {
             ) -> sys::fmi2Status {
                 // SAFETY: the importer keeps FMI 2.0's contract for this function, the contract of the callee.
                 unsafe { b::get_string_status::<M>(c, k, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: sys::fmi2Component) -> sys::fmi2Status {
+                // SAFETY: the importer keeps FMI 2.0's contract for this function, the contract of the callee.
+                unsafe { b::enter_event_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: sys::fmi2Component,
+                info: *mut sys::fmi2EventInfo,
+            ) -> sys::fmi2Status {
+                // SAFETY: the importer keeps FMI 2.0's contract for this function, the contract of the callee.
+                unsafe { b::new_discrete_states::<M>(c, info) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(
+                c: sys::fmi2Component,
+            ) -> sys::fmi2Status {
+                // SAFETY: the importer keeps FMI 2.0's contract for this function, the contract of the callee.
+                unsafe { b::enter_continuous_time_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: sys::fmi2Component,
+                _no_prior: sys::fmi2Boolean,
+                enter_event: *mut sys::fmi2Boolean,
+                terminate: *mut sys::fmi2Boolean,
+            ) -> sys::fmi2Status {
+                // SAFETY: the importer keeps FMI 2.0's contract for this function, the contract of the callee.
+                unsafe { b::completed_integrator_step::<M>(c, enter_event, terminate) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetTime(
+                c: sys::fmi2Component,
+                time: f64,
+            ) -> sys::fmi2Status {
+                // SAFETY: the importer keeps FMI 2.0's contract for this function, the contract of the callee.
+                unsafe { b::set_time::<M>(c, time) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: sys::fmi2Component,
+                x: *const f64,
+                nx: usize,
+            ) -> sys::fmi2Status {
+                // SAFETY: the importer keeps FMI 2.0's contract for this function, the contract of the callee.
+                unsafe { b::set_continuous_states::<M>(c, x, nx) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: sys::fmi2Component,
+                dx: *mut f64,
+                nx: usize,
+            ) -> sys::fmi2Status {
+                // SAFETY: the importer keeps FMI 2.0's contract for this function, the contract of the callee.
+                unsafe { b::get_derivatives::<M>(c, dx, nx) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: sys::fmi2Component,
+                z: *mut f64,
+                ni: usize,
+            ) -> sys::fmi2Status {
+                // SAFETY: the importer keeps FMI 2.0's contract for this function, the contract of the callee.
+                unsafe { b::get_event_indicators::<M>(c, z, ni) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: sys::fmi2Component,
+                x: *mut f64,
+                nx: usize,
+            ) -> sys::fmi2Status {
+                // SAFETY: the importer keeps FMI 2.0's contract for this function, the contract of the callee.
+                unsafe { b::get_continuous_states::<M>(c, x, nx) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: sys::fmi2Component,
+                x: *mut f64,
+                nx: usize,
+            ) -> sys::fmi2Status {
+                // SAFETY: the importer keeps FMI 2.0's contract for this function, the contract of the callee.
+                unsafe { b::get_nominals_of_continuous_states::<M>(c, x, nx) }
             }
         }
     };

@@ -142,8 +142,19 @@ pub struct Variable {
     pub min: Option<f64>,
     /// Largest allowed value (Real and Integer).
     pub max: Option<f64>,
-    /// For outputs: value references of the inputs it depends on directly at a communication point.
+    /// For outputs: value references of the inputs it depends on directly at a communication point
+    /// (co-simulation); for Model Exchange also the states it depends on, and for a state
+    /// derivative the states and inputs it depends on.
     pub depends_on: &'static [u32],
+    /// Model Exchange: this variable is the time derivative of the continuous state with this
+    /// value reference. The continuous-state vector is the states of these variables, in table order.
+    pub derivative: Option<u32>,
+    /// Model Exchange: the nominal value of a continuous state (1 when absent), which a solver
+    /// scales its absolute tolerance by.
+    pub nominal: Option<f64>,
+    /// Model Exchange: this variable is an event indicator; the event-indicator vector is these
+    /// variables, in table order.
+    pub event_indicator: bool,
 }
 
 impl Variable {
@@ -161,6 +172,9 @@ impl Variable {
             min: None,
             max: None,
             depends_on: &[],
+            derivative: None,
+            nominal: None,
+            event_indicator: false,
         }
     }
 
@@ -221,6 +235,35 @@ impl Variable {
         self
     }
 
+    /// A local variable computed by the model (a state, a derivative, an event indicator),
+    /// readable but never set by the importer.
+    pub const fn local(mut self) -> Self {
+        self.causality = Causality::Local;
+        self.variability = self.time_variability();
+        self.initial = Some(Initial::Calculated);
+        self.start = Start::None;
+        self
+    }
+
+    /// Model Exchange: declares this variable the time derivative of the state `state`.
+    pub const fn derivative(mut self, state: u32) -> Self {
+        self.derivative = Some(state);
+        self
+    }
+
+    /// Model Exchange: the nominal value of a continuous state.
+    pub const fn nominal(mut self, nominal: f64) -> Self {
+        self.nominal = Some(nominal);
+        self
+    }
+
+    /// Model Exchange: declares this variable an event indicator (a state event where it
+    /// changes sign).
+    pub const fn event_indicator(mut self) -> Self {
+        self.event_indicator = true;
+        self
+    }
+
     /// Continuous for Real, discrete for the other types (FMI 2.0 allows `continuous` only for Real).
     const fn time_variability(&self) -> Variability {
         match self.ty {
@@ -254,10 +297,13 @@ impl Variable {
     }
 
     /// Whether the master may set this variable while the instance is in the given phase
-    /// (FMI 2.0, section 4.2.4: before and in initialization mode every non-constant variable
-    /// with an exact or approximate start value; afterwards only inputs and tunable parameters).
-    pub(crate) fn settable(&self, initialized: bool) -> bool {
-        if initialized {
+    /// (FMI 2.0, sections 3.2.3 and 4.2.4: before and in initialization mode every non-constant
+    /// variable with an exact or approximate start value; afterwards only inputs and tunable
+    /// parameters; in Model Exchange's Continuous-Time Mode only continuous inputs).
+    pub(crate) fn settable(&self, initialized: bool, continuous_time: bool) -> bool {
+        if continuous_time {
+            self.causality == Causality::Input && self.variability == Variability::Continuous
+        } else if initialized {
             self.causality == Causality::Input
                 || (self.causality == Causality::Parameter
                     && self.variability == Variability::Tunable)

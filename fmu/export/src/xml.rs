@@ -127,8 +127,37 @@ pub(crate) fn check_table(info: &ModelInfo) -> Result<(), String> {
         for dep in v.depends_on {
             match info.variables.get(*dep as usize) {
                 Some(d) if d.causality == Causality::Input => {}
-                _ => return Err(format!("{}: dependency {dep} is not an input", at())),
+                Some(_) if info.states().any(|s| s == *dep) => {}
+                _ => {
+                    return Err(format!(
+                        "{}: dependency {dep} is neither an input nor a continuous state",
+                        at()
+                    ));
+                }
             }
+        }
+        if let Some(state) = v.derivative {
+            match info.variables.get(state as usize) {
+                Some(s) if s.ty == Type::Real && s.variability == Variability::Continuous => {}
+                _ => {
+                    return Err(format!(
+                        "{}: derivative of {state}, not a continuous Real",
+                        at()
+                    ));
+                }
+            }
+            if v.ty != Type::Real || !info.model_exchange {
+                return Err(format!(
+                    "{}: only a Real of a Model Exchange FMU may be a derivative",
+                    at()
+                ));
+            }
+        }
+        if v.event_indicator && (v.ty != Type::Real || !info.model_exchange) {
+            return Err(format!(
+                "{}: only a Real of a Model Exchange FMU may be an event indicator",
+                at()
+            ));
         }
     }
     Ok(())
@@ -148,13 +177,21 @@ pub fn model_description(info: &ModelInfo) -> String {
     let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         w,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{}" description="{}" version="{}" generationTool="fmi2-export {}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{}" description="{}" version="{}" generationTool="fmi2-export {}" variableNamingConvention="flat" numberOfEventIndicators="{}">"#,
         escape(info.model_name),
         guid(info),
         escape(info.description),
         escape(info.version),
         env!("CARGO_PKG_VERSION"),
+        info.event_indicator_count(),
     );
+    if info.model_exchange {
+        let _ = writeln!(
+            w,
+            r#"  <ModelExchange modelIdentifier="{}" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
+            escape(info.model_identifier)
+        );
+    }
     let _ = writeln!(
         w,
         r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
@@ -211,7 +248,7 @@ pub fn model_description(info: &ModelInfo) -> String {
     if !outputs.is_empty() {
         let _ = writeln!(w, "    <Outputs>");
         for v in &outputs {
-            let deps: Vec<String> = v.depends_on.iter().map(|d| (d + 1).to_string()).collect();
+            let deps: Vec<String> = sorted(v.depends_on).map(|d| (d + 1).to_string()).collect();
             let kinds: Vec<&str> = v.depends_on.iter().map(|_| "dependent").collect();
             let _ = writeln!(
                 w,
@@ -223,15 +260,25 @@ pub fn model_description(info: &ModelInfo) -> String {
         }
         let _ = writeln!(w, "    </Outputs>");
     }
+    if info.state_count() > 0 {
+        let _ = writeln!(w, "    <Derivatives>");
+        for v in info.derivatives() {
+            let deps: Vec<String> = sorted(v.depends_on).map(|d| (d + 1).to_string()).collect();
+            let kinds: Vec<&str> = v.depends_on.iter().map(|_| "dependent").collect();
+            let _ = writeln!(
+                w,
+                r#"      <Unknown index="{}" dependencies="{}" dependenciesKind="{}"/>"#,
+                v.vr + 1,
+                deps.join(" "),
+                kinds.join(" ")
+            );
+        }
+        let _ = writeln!(w, "    </Derivatives>");
+    }
     let initial: Vec<&Variable> = info
         .variables
         .iter()
-        .filter(|v| {
-            matches!(
-                v.causality,
-                Causality::Output | Causality::CalculatedParameter
-            )
-        })
+        .filter(|v| initial_unknown(info, v))
         .collect();
     if !initial.is_empty() {
         let _ = writeln!(w, "    <InitialUnknowns>");
@@ -243,6 +290,34 @@ pub fn model_description(info: &ModelInfo) -> String {
     let _ = writeln!(w, "  </ModelStructure>");
     let _ = writeln!(w, "</fmiModelDescription>");
     x
+}
+
+/// Value references in increasing order, as the dependency lists of both standards give them.
+pub(crate) fn sorted(vrs: &[u32]) -> impl Iterator<Item = u32> + use<> {
+    let mut v = vrs.to_vec();
+    v.sort_unstable();
+    v.into_iter()
+}
+
+/// Whether a variable is an initial unknown (FMI 2.0, 2.2.8; FMI 3.0, 2.4.8): an output or a
+/// calculated parameter, or a continuous state or state derivative that is not exact.
+pub(crate) fn initial_unknown(info: &ModelInfo, v: &Variable) -> bool {
+    let state = info.states().any(|s| s == v.vr);
+    matches!(
+        v.causality,
+        Causality::Output | Causality::CalculatedParameter
+    ) || ((state || v.derivative.is_some()) && v.initial != Some(crate::Initial::Exact))
+}
+
+/// The `derivative` attribute (FMI 2.0: the state's index, from 1; FMI 3.0: its value
+/// reference) and the `nominal` attribute of a Real.
+pub(crate) fn write_state_attributes(w: &mut String, v: &Variable, index_base: u32) {
+    if let Some(state) = v.derivative {
+        let _ = write!(w, r#" derivative="{}""#, state + index_base);
+    }
+    if let Some(nominal) = v.nominal {
+        let _ = write!(w, r#" nominal="{}""#, number(nominal));
+    }
 }
 
 /// The `unit`, `min` and `max` attributes of a variable, as both FMI versions write them (an
@@ -282,6 +357,7 @@ fn write_variable(w: &mut String, v: &Variable) {
     }
     let _ = write!(w, ">\n      <{}", v.ty.name());
     write_unit_and_range(w, v);
+    write_state_attributes(w, v, 1);
     match v.start {
         Start::None => {}
         Start::Real(x) => {

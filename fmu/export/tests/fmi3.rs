@@ -275,8 +275,17 @@ fn instantiation_checks_the_token_name_path_and_callback() {
             .any(|(_, t)| t.contains("providesIntermediateUpdate=false"))
     );
     // SAFETY: `env` points to the local `messages`, which outlives the call and is what `logger` reads.
-    let me =
-        unsafe { b::instantiate_other::<Decay>("fmi3InstantiateModelExchange", env, Some(logger)) };
+    let me = unsafe {
+        b::instantiate_model_exchange::<Decay>(
+            c"decay".as_ptr(),
+            c"token".as_ptr(),
+            null(),
+            0,
+            0,
+            env,
+            Some(logger),
+        )
+    };
     assert!(me.is_null());
     assert!(
         messages

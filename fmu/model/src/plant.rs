@@ -170,6 +170,47 @@ impl PlantParams {
         self.f0 + self.f1 * p
     }
 
+    /// Spring coefficient K [N/m] at pressure `p` on a given spring branch: `high` is eq 6
+    /// (`p > p0`), else eq 7. The exact integrator decides the branch per piece of a step, a Model
+    /// Exchange solver keeps the branch of the last event.
+    pub fn spring_on(&self, p: f64, high: bool) -> f64 {
+        if high {
+            self.k10 + self.k11 * p
+        } else {
+            self.k20 + self.k21 * p
+        }
+    }
+
+    /// The right-hand side of the motion, `y'' = (F0 + F1 p - M g + F_ext - K y - B y') / M`
+    /// [m/s^2], at contraction `y`, velocity `v`, pressure `p` and external force `f_ext`, on the
+    /// spring branch `high` and the damping branch `inflating`: the one copy of the equation of
+    /// motion, which the exact integrator and the Model Exchange derivatives both evaluate.
+    pub fn acceleration(
+        &self,
+        y: f64,
+        v: f64,
+        p: f64,
+        f_ext: f64,
+        high: bool,
+        inflating: bool,
+    ) -> f64 {
+        let m = self.mass();
+        (self.force(p) - m * self.g + f_ext
+            - self.spring_on(p, high) * y
+            - self.damping(p, inflating) * v)
+            / m
+    }
+
+    /// The rate of the pressure lag, `p' = (target - p) / tau_p` [Pa/s] toward the saturated
+    /// command `target`; 0 without a lag, where the pressure is the command itself.
+    pub fn pressure_rate(&self, p: f64, target: f64) -> f64 {
+        if self.tau_p > 0.0 {
+            (target - p) / self.tau_p
+        } else {
+            0.0
+        }
+    }
+
     /// `p` limited to `[p_min, p_max]`; NaN maps to `p_min`.
     pub fn saturate(&self, p: f64) -> f64 {
         p.max(self.p_min).min(self.p_max)
@@ -495,20 +536,9 @@ impl Plant {
         }
     }
 
-    /// Damping branch for motion starting at the current state under the velocity-sign rule. At
-    /// rest the acceleration decides (the damping force vanishes there on both branches, so it does
-    /// not depend on the choice), then its rate `da_dt`; at a true equilibrium the branch is kept.
+    /// Damping branch for motion starting at the current state under the velocity-sign rule.
     fn velocity_branch(&self, a: f64, da_dt: f64) -> bool {
-        let v = self.state.v;
-        if v != 0.0 {
-            v > 0.0
-        } else if a != 0.0 {
-            a > 0.0
-        } else if da_dt != 0.0 {
-            da_dt > 0.0
-        } else {
-            self.state.inflating
-        }
+        damping_branch(self.state.v, a, da_dt, self.state.inflating)
     }
 
     /// Advances the motion by `h` at the constant pressure `p` on the spring branch `high`:
@@ -516,7 +546,7 @@ impl Plant {
     fn hold(&mut self, p: f64, high: bool, f_ext: f64, h: f64, budget: &mut usize) {
         let prm = self.params;
         let m = prm.mass();
-        let spring = spring_on(&prm, p, high);
+        let spring = prm.spring_on(p, high);
         let load = prm.force(p) - m * prm.g + f_ext;
         let y_eq = load / spring;
         let k = spring / m;
@@ -524,7 +554,7 @@ impl Plant {
         let mut left = h;
         loop {
             let (y0, v0) = (self.state.y, self.state.v);
-            let a0 = (load - spring * y0) / m;
+            let a0 = prm.acceleration(y0, 0.0, p, f_ext, high, self.state.inflating);
             if split {
                 self.state.inflating = self.velocity_branch(a0, 0.0);
             }
@@ -646,7 +676,7 @@ impl Plant {
             if split {
                 let p = lag.pressure(t);
                 let y = self.state.y;
-                let a0 = (prm.force(p) - m * prm.g + f_ext - (k0 + k1 * p) * y) / m;
+                let a0 = prm.acceleration(y, 0.0, p, f_ext, high, self.state.inflating);
                 // At rest, a' = (F1 - K1 y) p' / M with p' of the sign of target - p.
                 let da_dt = (prm.f1 - k1 * y) * (lag.target - p);
                 self.state.inflating = self.velocity_branch(a0, da_dt);
@@ -688,12 +718,19 @@ impl Plant {
     }
 }
 
-/// K on a given spring branch: the p0 switch is decided per piece of a step, not per pressure.
-fn spring_on(prm: &PlantParams, p: f64, high: bool) -> f64 {
-    if high {
-        prm.k10 + prm.k11 * p
+/// The damping branch under the velocity-sign rule for motion leaving velocity `v` with
+/// acceleration `a` and jerk sign `da_dt`: inflation while the muscle contracts. At rest the
+/// acceleration decides (the damping force vanishes there on both branches, so it does not depend
+/// on the choice), then its rate; at a true equilibrium the branch `current` is kept.
+pub fn damping_branch(v: f64, a: f64, da_dt: f64, current: bool) -> bool {
+    if v != 0.0 {
+        v > 0.0
+    } else if a != 0.0 {
+        a > 0.0
+    } else if da_dt != 0.0 {
+        da_dt > 0.0
     } else {
-        prm.k20 + prm.k21 * p
+        current
     }
 }
 

@@ -68,6 +68,7 @@ static INFO: ModelInfo = ModelInfo {
     variables: &VARIABLES,
     extra_units: ts::EXTRA_UNITS,
     default_experiment: (0.0, 20.0, 1e-4),
+    model_exchange: false,
 };
 
 /// Everything the synthesis and the observer depend on, as read from the parameters.

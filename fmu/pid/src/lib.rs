@@ -72,6 +72,7 @@ static INFO: ModelInfo = ModelInfo {
     variables: &VARIABLES,
     extra_units: &[],
     default_experiment: (0.0, 20.0, 1e-4),
+    model_exchange: false,
 };
 
 /// The gains in force: the declared ones, the command limits of the block, and the bias of the

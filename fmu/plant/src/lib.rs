@@ -1,13 +1,30 @@
 //! The PamPlant FMU: the three-element PAM model of `pam_model::Plant` with a load mass, the
 //! inflation/deflation and p0 switches, optional pressure lag and saturation, and an external
-//! force input, integrated exactly over each communication step.
+//! force input, integrated exactly over each communication step (co-simulation), or integrated by
+//! the importer's solver (Model Exchange).
+//!
+//! Model Exchange: the continuous states are `y`, `v` and `p_lag` (FMI fixes the number of states
+//! in the model description, so `p_lag` is a state even without a lag: then it keeps its start
+//! value, its derivative is 0 and the pressure `p` is the saturated command itself). Their
+//! derivatives `v`, `a`, `p_lag_rate` come from `pam_model`'s right-hand side, the one the exact
+//! integrator uses. The spring branch (p > p0) and the damping branch are discrete states,
+//! changed only at events, located by three event indicators: `z_reversal` (the velocity, under
+//! `damping_rule = 0`), `z_spring` (p - p0) and `z_inflation` (the sign of dp/dt under
+//! `damping_rule = 1`, which needs `tau_p > 0`: without a lag dp/dt is the derivative of the input
+//! `p_cmd`, which Model Exchange does not give, so that combination is refused at initialization).
+//! No time events.
+//!
+//! The outputs `p` and `F` depend on the input `p_cmd` in Model Exchange when `tau_p = 0`; the
+//! model description, one `<ModelStructure>` for both interfaces, lists them as depending on
+//! `p_lag`, as in co-simulation, where they do not depend on the input at a communication point:
+//! listing `p_cmd` would make every co-simulation master see an algebraic loop in the closed loop.
 
 #![forbid(unsafe_code)]
 
 use fmi2_export::{
-    Log, Model, ModelError, ModelInfo, StateError, StateReader, StateWriter, Values,
+    EventUpdate, Log, Model, ModelError, ModelInfo, StateError, StateReader, StateWriter, Values,
 };
-use pam_model::{DampingRule, Plant, PlantParams, PlantState};
+use pam_model::{DampingRule, Plant, PlantParams, PlantState, damping_branch};
 
 /// What the parameters set: the plant's coefficients and its initial state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -33,13 +50,15 @@ fmi2_export::variables! {
     p_cmd: Real input(PlantParams::NOMINAL.holding_pressure(0.0)).unit("Pa"),
         "Commanded chamber pressure (gauge), held over each step";
     F_ext: Real input(0.0).unit("N"), "External force on the load, positive along y";
-    y: Real output().unit("m"), "Contraction of the muscle (positive when it shortens)";
-    v: Real output().unit("m/s"), "Contraction velocity dy/dt";
-    p: Real output().unit("Pa"), "Chamber pressure (gauge)";
+    y: Real output().unit("m").depends_on(&[vr::y]).nominal(0.01),
+        "Contraction of the muscle (positive when it shortens); a continuous state";
+    v: Real output().unit("m/s").depends_on(&[vr::v]).derivative(vr::y).nominal(0.1),
+        "Contraction velocity dy/dt; a continuous state";
+    p: Real output().unit("Pa").depends_on(&[vr::p_lag]), "Chamber pressure (gauge)";
     subsystem: Integer output(),
         "Active subsystem of the switch model (eq 12): 1 p > p0 (K10, K11) inflating (B10, B11), \
          2 p <= p0 (K20, K21) inflating, 3 p > p0 deflating (B20, B21), 4 p <= p0 deflating";
-    F: Real output().unit("N"), "Muscle force F0 + F1 p (eq 5)";
+    F: Real output().unit("N").depends_on(&[vr::p_lag]), "Muscle force F0 + F1 p (eq 5)";
     F0: Real parameter().unit("N"), "Force at zero pressure (eq 5, Table I)" => params.f0;
     F1: Real parameter().unit("N/Pa").min(0.0), "Force per pressure (eq 5, Table I)" => params.f1;
     K10: Real parameter().unit("N/m"), "Spring coefficient offset for p > p0 (eq 6)" => params.k10;
@@ -61,6 +80,17 @@ fmi2_export::variables! {
         "Damping branch rule: 0 sign of velocity, 1 sign of dp/dt";
     y_start: Real parameter().unit("m"), "Initial contraction (at rest, with its holding pressure)" => y_start;
     v_start: Real parameter().unit("m/s"), "Initial contraction velocity" => v_start;
+    p_lag: Real local().unit("Pa").nominal(1e5),
+        "Chamber pressure as the state of the pressure lag (Model Exchange); constant when tau_p = 0";
+    a: Real local().unit("m/s2").depends_on(&[vr::y, vr::v, vr::p_lag, vr::p_cmd, vr::F_ext])
+        .derivative(vr::v), "Contraction acceleration dv/dt (eqs 1-7)";
+    p_lag_rate: Real local().unit("Pa/s").depends_on(&[vr::p_lag, vr::p_cmd]).derivative(vr::p_lag),
+        "dp_lag/dt = (sat(p_cmd) - p_lag) / tau_p, 0 when tau_p = 0";
+    z_reversal: Real local().unit("m/s").event_indicator(),
+        "Event indicator of the damping switch under damping_rule = 0: the velocity (1 otherwise)";
+    z_spring: Real local().unit("Pa").event_indicator(), "Event indicator of the spring switch: p - p0";
+    z_inflation: Real local().unit("Pa").event_indicator(),
+        "Event indicator of the damping switch under damping_rule = 1: sat(p_cmd) - p_lag (1 otherwise)";
 }
 
 static INFO: ModelInfo = ModelInfo {
@@ -72,12 +102,16 @@ static INFO: ModelInfo = ModelInfo {
     variables: &VARIABLES,
     extra_units: &[],
     default_experiment: (0.0, 20.0, 1e-4),
+    model_exchange: true,
 };
 
-/// The plant FMU's internal state: the integrator with the parameters it was built from.
+/// The plant FMU's internal state: the integrator with the parameters it was built from, whose
+/// damping branch is also Model Exchange's, and Model Exchange's spring branch.
 #[derive(Clone, Debug)]
 pub struct PamPlant {
     plant: Plant,
+    /// The spring branch in force: eq 6 (p > p0) or eq 7.
+    high: bool,
 }
 
 /// The setup the parameters describe; the integer `damping_rule` is the one field not bound by
@@ -99,12 +133,76 @@ fn build(values: &Values) -> Result<Plant, ModelError> {
 }
 
 impl PamPlant {
-    fn write_outputs(&self, values: &mut Values) {
+    /// Co-simulation: the outputs at a communication point, from the integrator's state; the
+    /// Model Exchange variables follow from the same state.
+    fn write_outputs(&mut self, values: &mut Values) {
         values.set_real(vr::y, self.plant.y());
         values.set_real(vr::v, self.plant.v());
-        values.set_real(vr::p, self.plant.p());
-        values.set_real(vr::F, self.plant.muscle_force());
-        values.set_integer(vr::subsystem, self.plant.subsystem());
+        values.set_real(vr::p_lag, self.plant.p());
+        self.high = self.plant.p() > self.plant.params().p0;
+        self.evaluate_at(values, self.plant.p());
+    }
+
+    /// The pressure in Model Exchange: the lag state, or without a lag the saturated command.
+    fn pressure(&self, values: &Values) -> f64 {
+        let prm = self.plant.params();
+        if prm.tau_p > 0.0 {
+            values.real(vr::p_lag)
+        } else {
+            prm.saturate(values.real(vr::p_cmd))
+        }
+    }
+
+    /// Everything but the states, at the states in `values` and the pressure `p`, on the branches
+    /// in force: the pressure outputs, the derivatives, the event indicators.
+    fn evaluate_at(&self, values: &mut Values, p: f64) {
+        let prm = self.plant.params();
+        let inflating = self.plant.state().inflating;
+        let (y, v) = (values.real(vr::y), values.real(vr::v));
+        let target = prm.saturate(values.real(vr::p_cmd));
+        let f_ext = values.real(vr::F_ext);
+        values.set_real(vr::p, p);
+        values.set_real(vr::F, prm.force(p));
+        values.set_integer(
+            vr::subsystem,
+            match (self.high, inflating) {
+                (true, true) => 1,
+                (false, true) => 2,
+                (true, false) => 3,
+                (false, false) => 4,
+            },
+        );
+        let a = prm.acceleration(y, v, p, f_ext, self.high, inflating);
+        values.set_real(vr::a, a);
+        let p_lag = values.real(vr::p_lag);
+        let rate = prm.pressure_rate(p_lag, target);
+        values.set_real(vr::p_lag_rate, rate);
+        // Each indicator is positive exactly when its branch rule picks inflation or K1, so the
+        // branch an event selects is the side of the root the importer stopped on.
+        let velocity_rule = prm.damping_rule == DampingRule::VelocitySign;
+        let reversal = signed(v, self.velocity_branch(prm, y, 0.0, a, rate));
+        values.set_real(vr::z_reversal, if velocity_rule { reversal } else { 1.0 });
+        values.set_real(vr::z_spring, signed(p - prm.p0, false));
+        let lagged = !velocity_rule && prm.tau_p > 0.0;
+        let inflation = signed(target - p_lag, inflating);
+        values.set_real(vr::z_inflation, if lagged { inflation } else { 1.0 });
+    }
+
+    /// The damping branch under the velocity-sign rule at `(y, v)` with acceleration `a` and the
+    /// pressure rate `rate` (`pam_model::damping_branch`; the jerk at rest is `(F1 - K1 y) p' / M`).
+    fn velocity_branch(&self, prm: &PlantParams, y: f64, v: f64, a: f64, rate: f64) -> bool {
+        let k1 = if self.high { prm.k11 } else { prm.k21 };
+        damping_branch(v, a, (prm.f1 - k1 * y) * rate, self.plant.state().inflating)
+    }
+}
+
+/// `value` where it is not zero, else the smallest positive or negative number: an event
+/// indicator that is never zero, so that its sign alone tells the branch.
+fn signed(value: f64, positive_at_zero: bool) -> f64 {
+    match (value == 0.0, positive_at_zero) {
+        (false, _) => value,
+        (true, true) => f64::MIN_POSITIVE,
+        (true, false) => -f64::MIN_POSITIVE,
     }
 }
 
@@ -114,6 +212,7 @@ impl Model for PamPlant {
     fn new() -> Self {
         PamPlant {
             plant: Plant::new(PlantParams::NOMINAL, 0.0, 0.0),
+            high: false,
         }
     }
 
@@ -157,6 +256,7 @@ impl Model for PamPlant {
         out.f64(s.v);
         out.f64(s.p);
         out.bool(s.inflating);
+        out.bool(self.high);
     }
 
     fn restore(&mut self, values: &Values, input: &mut StateReader<'_>) -> Result<(), StateError> {
@@ -166,9 +266,71 @@ impl Model for PamPlant {
             p: input.f64("p")?,
             inflating: input.bool("inflating")?,
         };
+        self.high = input.bool("spring branch")?;
         self.plant = Plant::new(read_setup(values).params, state.y, state.v);
         self.plant.set_state(state);
         Ok(())
+    }
+
+    fn enter_model_exchange(&mut self, _values: &mut Values, _log: &Log) -> Result<(), ModelError> {
+        let prm = self.plant.params();
+        if prm.damping_rule == DampingRule::PressureRate && prm.tau_p == 0.0 {
+            return Err(ModelError::new(
+                "damping_rule = 1 (damping branch by the sign of dp/dt) needs tau_p > 0 in Model \
+                 Exchange: without a lag dp/dt is the derivative of the input p_cmd, which Model \
+                 Exchange does not give; set tau_p > 0 or damping_rule = 0",
+            ));
+        }
+        Ok(())
+    }
+
+    fn evaluate(&mut self, values: &mut Values, _time: f64) -> Result<(), ModelError> {
+        let p = self.pressure(values);
+        self.evaluate_at(values, p);
+        Ok(())
+    }
+
+    /// The branches the state at the event selects, the signs of the event indicators: the spring
+    /// by p > p0, the damping by the rule in force (`pam_model::damping_branch` at a reversal,
+    /// the sign of dp/dt under the pressure-rate rule, unchanged while it is 0).
+    fn update_discrete_states(
+        &mut self,
+        values: &mut Values,
+        time: f64,
+        log: &Log,
+    ) -> Result<EventUpdate, ModelError> {
+        let prm = *self.plant.params();
+        let p = self.pressure(values);
+        let target = prm.saturate(values.real(vr::p_cmd));
+        let rate = values.real(vr::p_lag_rate);
+        let high = p > prm.p0;
+        let (y, v, f_ext) = (
+            values.real(vr::y),
+            values.real(vr::v),
+            values.real(vr::F_ext),
+        );
+        let mut state = self.plant.state();
+        let was_high = std::mem::replace(&mut self.high, high);
+        let inflating = match prm.damping_rule {
+            DampingRule::VelocitySign => {
+                let a = prm.acceleration(y, v, p, f_ext, high, state.inflating);
+                self.velocity_branch(&prm, y, v, a, rate)
+            }
+            DampingRule::PressureRate if target != values.real(vr::p_lag) => {
+                target > values.real(vr::p_lag)
+            }
+            DampingRule::PressureRate => state.inflating,
+        };
+        if high != was_high || inflating != state.inflating {
+            log.info(&format!(
+                "event at t = {time}: spring branch {}, damping branch {}",
+                if high { "K1 (p > p0)" } else { "K2 (p <= p0)" },
+                if inflating { "inflation" } else { "deflation" }
+            ));
+        }
+        state.inflating = inflating;
+        self.plant.set_state(state);
+        Ok(EventUpdate::default())
     }
 }
 

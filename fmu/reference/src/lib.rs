@@ -28,6 +28,7 @@ static INFO: ModelInfo = ModelInfo {
     variables: &VARIABLES,
     extra_units: &[],
     default_experiment: (0.0, 20.0, 1e-4),
+    model_exchange: false,
 };
 
 /// The reference FMU: the trajectory its parameters describe; the outputs are a function of time.

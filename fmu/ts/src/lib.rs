@@ -22,6 +22,7 @@ static INFO: ModelInfo = ModelInfo {
     variables: &ts::VARIABLES,
     extra_units: ts::EXTRA_UNITS,
     default_experiment: (0.0, 20.0, 1e-4),
+    model_exchange: false,
 };
 
 /// The T-S design, inverting the paper's fuzzy blend of the input gain.

@@ -47,6 +47,7 @@ static INFO: ModelInfo = ModelInfo {
     variables: VARIABLES,
     extra_units: &[],
     default_experiment: (0.0, 1.0, 0.01),
+    model_exchange: false,
 };
 
 /// The model description of this FMU, for packing it in a test.

@@ -13,72 +13,25 @@ use super::xml::{TIME, time_vr};
 use super::{Instance3, allowed};
 use crate::Model;
 use crate::boundary::{out, slice, slice_mut};
-use crate::instance::{CallResult, Failure, Phase, Snapshot};
+use crate::exchange as me;
+use crate::guard::{OK, guard};
+use crate::instance::{CallResult, Failure, Instance, Interface, Mask, Snapshot};
 use crate::logger::{Callback3, Level, Log};
 use crate::panic::catch;
 use crate::xml::guid;
 
-const OK: sys::fmi3Status = sys::fmi3Status_fmi3OK;
-const ERROR: sys::fmi3Status = sys::fmi3Status_fmi3Error;
-const FATAL: sys::fmi3Status = sys::fmi3Status_fmi3Fatal;
-
-/// The common guard of every call on an instance: pointer check, state check, panic
-/// containment, status and log message.
+/// The guard of every FMI 3.0 call on an instance.
 ///
 /// # Safety
-/// `c` is null or a pointer returned by `instantiate_co_simulation::<M>` and not yet freed.
+/// `c` is null or a pointer returned by this module's instantiate functions and not yet freed.
 unsafe fn call<M: Model>(
     c: sys::fmi3Instance,
     function: &str,
-    mask: u8,
+    mask: Mask,
     body: impl FnOnce(&mut Instance3<M>) -> CallResult,
 ) -> sys::fmi3Status {
-    let ptr = c.cast::<Instance3<M>>();
-    if ptr.is_null() {
-        return ERROR;
-    }
-    // SAFETY: by the contract above `ptr` points to a live instance; calls on one instance are
-    // serialized by the importer (FMI 3.0, 2.2.5), so this is the only reference.
-    let instance = unsafe { &mut *ptr };
-    if !instance.is_valid() {
-        return ERROR;
-    }
-    if let Err(failure) = instance.inner.check_phase(mask) {
-        return report(instance, function, failure);
-    }
-    match catch(|| body(&mut *instance)) {
-        Ok(Ok(())) => OK,
-        Ok(Err(failure)) => report(instance, function, failure),
-        Err(panic) => contain(instance, function, &panic),
-    }
-}
-
-/// Logs a failed call; a model failure leaves the instance in the error state.
-#[cold]
-#[inline(never)]
-fn report<M: Model>(
-    instance: &mut Instance3<M>,
-    function: &str,
-    failure: Failure,
-) -> sys::fmi3Status {
-    match failure {
-        Failure::Refused(message) => instance.inner.error(function, &message),
-        Failure::Model(message) => {
-            instance.inner.error(function, &message);
-            instance.inner.fail();
-        }
-    }
-    ERROR
-}
-
-/// Logs a panic caught at the boundary and makes the instance unusable.
-#[cold]
-#[inline(never)]
-fn contain<M: Model>(instance: &mut Instance3<M>, function: &str, panic: &str) -> sys::fmi3Status {
-    instance.inner.phase = Phase::Fatal;
-    let text = format!("{function}: internal error, instance unusable: {panic}");
-    instance.inner.log.message(Level::Fatal, &text);
-    FATAL
+    // SAFETY: forwarded contract.
+    unsafe { guard::<Instance3<M>>(c, function, mask, |inst| body(inst).map(|()| OK)) }
 }
 
 fn refuse(message: impl Into<String>) -> CallResult {
@@ -179,7 +132,11 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
             )
         } {
             Some(problem) => Err(problem),
-            None => Ok(Instance3::<M>::new(log.clone(), event_mode_used != 0)),
+            None => Ok(Instance3::<M>::new(
+                log.clone(),
+                Interface::CoSimulation,
+                event_mode_used != 0,
+            )),
         }
     });
     match result {
@@ -201,13 +158,78 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
     }
 }
 
-/// `fmi3InstantiateModelExchange` and `fmi3InstantiateScheduledExecution`: this FMU is a
-/// co-simulation FMU only; the importer is told so through its logger, if it gave one.
+/// `fmi3InstantiateModelExchange`: refused, with a message to the importer's logger, by an FMU
+/// that offers co-simulation only.
+///
+/// # Safety
+/// As for [`instantiate_co_simulation`].
+pub unsafe fn instantiate_model_exchange<M: Model>(
+    instance_name: sys::fmi3String,
+    instantiation_token: sys::fmi3String,
+    resource_path: sys::fmi3String,
+    _visible: u8,
+    logging_on: u8,
+    environment: sys::fmi3InstanceEnvironment,
+    log_message: Option<Callback3>,
+) -> sys::fmi3Instance {
+    let Some(callback) = log_message else {
+        return std::ptr::null_mut();
+    };
+    let log = Log::new3(callback, environment, logging_on != 0);
+    // SAFETY: a non-null name is NUL-terminated (contract above).
+    let name = (!instance_name.is_null())
+        .then(|| unsafe { CStr::from_ptr(instance_name) })
+        .filter(|n| !n.is_empty());
+    let result = catch(|| {
+        if !M::INFO.model_exchange {
+            return Err(format!(
+                "{} is a co-simulation FMU only",
+                M::INFO.model_identifier
+            ));
+        }
+        // SAFETY: forwarded contract; no required intermediate variables.
+        match unsafe {
+            instantiation_problem::<M>(
+                name,
+                instantiation_token,
+                resource_path,
+                std::ptr::null(),
+                0,
+            )
+        } {
+            Some(problem) => Err(problem),
+            None => Ok(Instance3::<M>::new(
+                log.clone(),
+                Interface::ModelExchange,
+                false,
+            )),
+        }
+    });
+    match result {
+        Ok(Ok(instance)) => Box::into_raw(Box::new(instance)).cast(),
+        Ok(Err(message)) => {
+            log.message(
+                Level::Error,
+                &format!("fmi3InstantiateModelExchange: {message}"),
+            );
+            std::ptr::null_mut()
+        }
+        Err(panic) => {
+            log.message(
+                Level::Fatal,
+                &format!("fmi3InstantiateModelExchange: internal error: {panic}"),
+            );
+            std::ptr::null_mut()
+        }
+    }
+}
+
+/// `fmi3InstantiateScheduledExecution`: this FMU does not offer Scheduled Execution; the importer
+/// is told so through its logger, if it gave one.
 ///
 /// # Safety
 /// `log_message`, when given, is callable with `environment`.
-pub unsafe fn instantiate_other<M: Model>(
-    function: &str,
+pub unsafe fn instantiate_scheduled_execution<M: Model>(
     environment: sys::fmi3InstanceEnvironment,
     log_message: Option<Callback3>,
 ) -> sys::fmi3Instance {
@@ -215,7 +237,7 @@ pub unsafe fn instantiate_other<M: Model>(
         Log::new3(callback, environment, false).message(
             Level::Error,
             &format!(
-                "{function}: {} is a co-simulation FMU only",
+                "fmi3InstantiateScheduledExecution: {} does not offer Scheduled Execution",
                 M::INFO.model_identifier
             ),
         );
@@ -223,25 +245,13 @@ pub unsafe fn instantiate_other<M: Model>(
     std::ptr::null_mut()
 }
 
-/// `fmi3FreeInstance`.
+/// `fmi3FreeInstance` (see [`crate::guard::free`]).
 ///
 /// # Safety
-/// `c` is null or a pointer returned by `instantiate_co_simulation::<M>`.
+/// `c` is null or a pointer returned by this module's instantiate functions, not yet freed.
 pub unsafe fn free_instance<M: Model>(c: sys::fmi3Instance) {
-    let ptr = c.cast::<Instance3<M>>();
-    if ptr.is_null() {
-        return;
-    }
-    // SAFETY: a live instance by the contract; the magic word catches most stale pointers, and
-    // clearing it before the memory is released makes a second free of the same pointer a no-op
-    // as long as the allocator has not reused the block.
-    unsafe {
-        if !(*ptr).is_valid() {
-            return;
-        }
-        (*ptr).invalidate();
-        let _ = catch(|| drop(Box::from_raw(ptr)));
-    }
+    // SAFETY: forwarded contract.
+    unsafe { crate::guard::free::<Instance3<M>>(c) }
 }
 
 /// `fmi3SetDebugLogging`.
@@ -319,12 +329,13 @@ simple_call!(
     exit_initialization_mode, "fmi3ExitInitializationMode", allowed::EXIT_INIT, |inst| inst.exit_initialization()
 );
 simple_call!(
-    /// `fmi3EnterEventMode`: from Step Mode, if the instance was made with `eventModeUsed`.
+    /// `fmi3EnterEventMode`: from Step Mode, if the instance was made with `eventModeUsed`
+    /// (co-simulation), or from Continuous-Time Mode (Model Exchange).
     enter_event_mode, "fmi3EnterEventMode", allowed::ENTER_EVENT, |inst| inst.enter_event_mode()
 );
 simple_call!(
     /// `fmi3EnterStepMode`: from Event Mode.
-    enter_step_mode, "fmi3EnterStepMode", allowed::EVENT, |inst| {
+    enter_step_mode, "fmi3EnterStepMode", allowed::ENTER_STEP, |inst| {
         inst.enter_step_mode();
         Ok(())
     }
@@ -495,7 +506,7 @@ pub unsafe fn set_float64<M: Model>(
             let values = slice(value, n_values, "values")?;
             if vrs.contains(&time_vr(M::INFO)) {
                 return refuse(format!(
-                    "{TIME} is the independent variable: only fmi3DoStep advances it"
+                    "{TIME} is the independent variable: only fmi3DoStep and fmi3SetTime advance it"
                 ));
             }
             inst.inner.set_reals(vrs, values)?;
@@ -576,7 +587,7 @@ pub unsafe fn set_string<M: Model>(
 pub unsafe fn no_variable_of_type<M: Model>(
     c: sys::fmi3Instance,
     function: &str,
-    mask: u8,
+    mask: Mask,
     ty: &str,
     vr: *const sys::fmi3ValueReference,
     n_vr: usize,
@@ -593,9 +604,9 @@ pub unsafe fn no_variable_of_type<M: Model>(
 }
 
 /// The masks of the get and set functions, for the macro.
-pub const GET: u8 = allowed::GET;
+pub const GET: Mask = allowed::GET;
 /// See [`GET`].
-pub const SET: u8 = allowed::SET;
+pub const SET: Mask = allowed::SET;
 
 /// `fmi3GetFMUState`.
 ///
@@ -627,7 +638,7 @@ pub unsafe fn set_fmu_state<M: Model>(
     unsafe {
         call::<M>(c, "fmi3SetFMUState", allowed::STATE, |inst| {
             let snapshot = inst.inner.state(state.cast())?.clone();
-            inst.inner.restore(&snapshot);
+            inst.inner.restore(&snapshot)?;
             inst.after_restore();
             Ok(())
         })
@@ -754,8 +765,9 @@ pub unsafe fn do_step<M: Model>(
     }
 }
 
-/// `fmi3UpdateDiscreteStates` in Event Mode: this FMU has no discrete state that changes at an
-/// event and no time event, so nothing needs a further update.
+/// `fmi3UpdateDiscreteStates` in Event Mode: a Model Exchange instance updates its discrete
+/// state at the event; a co-simulation instance has no discrete state that changes at an event
+/// and no time event. Either way one call settles the event.
 ///
 /// # Safety
 /// As for every call on an instance; the six out-pointers are writable.
@@ -770,17 +782,21 @@ pub unsafe fn update_discrete_states<M: Model>(
 ) -> sys::fmi3Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi3UpdateDiscreteStates", allowed::EVENT, |_| {
-            for (flag, what) in [
-                (discrete_states_need_update, "discreteStatesNeedUpdate"),
-                (terminate_simulation, "terminateSimulation"),
-                (nominals_changed, "nominalsOfContinuousStatesChanged"),
-                (values_changed, "valuesOfContinuousStatesChanged"),
-                (next_event_time_defined, "nextEventTimeDefined"),
-            ] {
-                *out(flag, what)? = 0;
-            }
-            *out(next_event_time, "nextEventTime")? = 0.0;
+        call::<M>(c, "fmi3UpdateDiscreteStates", allowed::EVENT, |inst| {
+            let flags = [
+                out(discrete_states_need_update, "discreteStatesNeedUpdate")?,
+                out(terminate_simulation, "terminateSimulation")?,
+                out(nominals_changed, "nominalsOfContinuousStatesChanged")?,
+                out(values_changed, "valuesOfContinuousStatesChanged")?,
+                out(next_event_time_defined, "nextEventTimeDefined")?,
+            ];
+            let next = out(next_event_time, "nextEventTime")?;
+            let update = inst.inner.new_discrete_states()?;
+            let [need, terminate, nominals, values, defined] = flags;
+            (*need, *terminate, *nominals) = (0, 0, 0);
+            *values = u8::from(update.states_changed);
+            *defined = u8::from(update.next_event_time.is_some());
+            *next = update.next_event_time.unwrap_or(0.0);
             Ok(())
         })
     }
@@ -800,5 +816,160 @@ pub unsafe fn unsupported<M: Model>(
         call::<M>(c, function, allowed::ANY, |_| {
             refuse(format!("not supported: {reason}"))
         })
+    }
+}
+
+/// `fmi3EnterContinuousTimeMode`.
+///
+/// # Safety
+/// As for every call on an instance.
+pub unsafe fn enter_continuous_time_mode<M: Model>(c: sys::fmi3Instance) -> sys::fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        me::enter_continuous_time_mode::<Instance3<M>>(
+            c,
+            "fmi3EnterContinuousTimeMode",
+            allowed::ENTER_CONTINUOUS_TIME,
+        )
+    }
+}
+
+/// `fmi3CompletedIntegratorStep`.
+///
+/// # Safety
+/// As for every call on an instance; both out-pointers writable.
+pub unsafe fn completed_integrator_step<M: Model>(
+    c: sys::fmi3Instance,
+    enter_event_mode: *mut u8,
+    terminate_simulation: *mut u8,
+) -> sys::fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        me::completed_integrator_step::<Instance3<M>, _>(
+            c,
+            "fmi3CompletedIntegratorStep",
+            allowed::CONTINUOUS_TIME,
+            enter_event_mode,
+            terminate_simulation,
+        )
+    }
+}
+
+/// `fmi3SetTime`.
+///
+/// # Safety
+/// As for every call on an instance.
+pub unsafe fn set_time<M: Model>(c: sys::fmi3Instance, time: f64) -> sys::fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe { me::set_time::<Instance3<M>>(c, "fmi3SetTime", allowed::SET_TIME, time) }
+}
+
+/// `fmi3SetContinuousStates`.
+///
+/// # Safety
+/// As for every call on an instance; `x` points to `nx` values.
+pub unsafe fn set_continuous_states<M: Model>(
+    c: sys::fmi3Instance,
+    x: *const f64,
+    nx: usize,
+) -> sys::fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        me::set_continuous_states::<Instance3<M>>(
+            c,
+            "fmi3SetContinuousStates",
+            allowed::CONTINUOUS_TIME,
+            x,
+            nx,
+        )
+    }
+}
+
+macro_rules! vector_call {
+    ($(#[$doc:meta])* $fn_name:ident, $c_name:literal, $which:ident) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// As for every call on an instance; `values` points to `n` writable values.
+        pub unsafe fn $fn_name<M: Model>(
+            c: sys::fmi3Instance,
+            values: *mut f64,
+            n: usize,
+        ) -> sys::fmi3Status {
+            // SAFETY: forwarded contract.
+            unsafe {
+                me::get_vector::<Instance3<M>>(c, $c_name, allowed::EVALUATE, me::Vector::$which, values, n)
+            }
+        }
+    };
+}
+
+vector_call!(
+    /// `fmi3GetContinuousStates`.
+    get_continuous_states, "fmi3GetContinuousStates", States
+);
+vector_call!(
+    /// `fmi3GetContinuousStateDerivatives`.
+    get_continuous_state_derivatives, "fmi3GetContinuousStateDerivatives", Derivatives
+);
+vector_call!(
+    /// `fmi3GetEventIndicators`.
+    get_event_indicators, "fmi3GetEventIndicators", EventIndicators
+);
+vector_call!(
+    /// `fmi3GetNominalsOfContinuousStates`.
+    get_nominals_of_continuous_states, "fmi3GetNominalsOfContinuousStates", Nominals
+);
+
+/// `fmi3GetNumberOfContinuousStates`: 0 for an FMU without Model Exchange.
+///
+/// # Safety
+/// As for every call on an instance; `n` writable.
+pub unsafe fn get_number_of_continuous_states<M: Model>(
+    c: sys::fmi3Instance,
+    n: *mut usize,
+) -> sys::fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        me::count::<Instance3<M>>(
+            c,
+            "fmi3GetNumberOfContinuousStates",
+            allowed::ANY,
+            me::Vector::States,
+            n,
+        )
+    }
+}
+
+/// `fmi3GetNumberOfEventIndicators`.
+///
+/// # Safety
+/// As for every call on an instance; `n` writable.
+pub unsafe fn get_number_of_event_indicators<M: Model>(
+    c: sys::fmi3Instance,
+    n: *mut usize,
+) -> sys::fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        me::count::<Instance3<M>>(
+            c,
+            "fmi3GetNumberOfEventIndicators",
+            allowed::ANY,
+            me::Vector::EventIndicators,
+            n,
+        )
+    }
+}
+
+impl<M: Model> crate::guard::Guarded for Instance3<M> {
+    type Model = M;
+    fn is_valid(&self) -> bool {
+        Instance3::is_valid(self)
+    }
+    fn invalidate(&mut self) {
+        Instance3::invalidate(self);
+    }
+    fn inner(&mut self) -> &mut Instance<M> {
+        &mut self.inner
     }
 }

@@ -42,10 +42,10 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3InstantiateModelExchange(
-                _name: sys::fmi3String, _token: sys::fmi3String, _res: sys::fmi3String, _visible: u8, _log_on: u8,
+                name: sys::fmi3String, token: sys::fmi3String, res: sys::fmi3String, visible: u8, log_on: u8,
                 env: sys::fmi3InstanceEnvironment, log: Log,
             ) -> sys::fmi3Instance {
-                unsafe { b::instantiate_other::<M>("fmi3InstantiateModelExchange", env, log) }
+                unsafe { b::instantiate_model_exchange::<M>(name, token, res, visible, log_on, env, log) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
@@ -53,7 +53,7 @@ macro_rules! export_fmi3 {
                 env: sys::fmi3InstanceEnvironment, log: Log, _clock_update: *const c_void,
                 _lock: *const c_void, _unlock: *const c_void,
             ) -> sys::fmi3Instance {
-                unsafe { b::instantiate_other::<M>("fmi3InstantiateScheduledExecution", env, log) }
+                unsafe { b::instantiate_scheduled_execution::<M>(env, log) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3FreeInstance(c: sys::fmi3Instance) {
@@ -203,6 +203,48 @@ macro_rules! export_fmi3 {
             ) -> sys::fmi3Status {
                 unsafe { b::update_discrete_states::<M>(c, need_update, terminate, nominals, values, next_defined, next) }
             }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: sys::fmi3Instance) -> sys::fmi3Status {
+                unsafe { b::enter_continuous_time_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
+                c: sys::fmi3Instance, _no_prior: u8, enter_event: *mut u8, terminate: *mut u8,
+            ) -> sys::fmi3Status {
+                unsafe { b::completed_integrator_step::<M>(c, enter_event, terminate) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetTime(c: sys::fmi3Instance, t: f64) -> sys::fmi3Status {
+                unsafe { b::set_time::<M>(c, t) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetContinuousStates(c: sys::fmi3Instance, x: *const f64, n: usize) -> sys::fmi3Status {
+                unsafe { b::set_continuous_states::<M>(c, x, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(c: sys::fmi3Instance, dx: *mut f64, n: usize) -> sys::fmi3Status {
+                unsafe { b::get_continuous_state_derivatives::<M>(c, dx, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetEventIndicators(c: sys::fmi3Instance, z: *mut f64, n: usize) -> sys::fmi3Status {
+                unsafe { b::get_event_indicators::<M>(c, z, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetContinuousStates(c: sys::fmi3Instance, x: *mut f64, n: usize) -> sys::fmi3Status {
+                unsafe { b::get_continuous_states::<M>(c, x, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(c: sys::fmi3Instance, x: *mut f64, n: usize) -> sys::fmi3Status {
+                unsafe { b::get_nominals_of_continuous_states::<M>(c, x, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(c: sys::fmi3Instance, n: *mut usize) -> sys::fmi3Status {
+                unsafe { b::get_number_of_event_indicators::<M>(c, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: sys::fmi3Instance, n: *mut usize) -> sys::fmi3Status {
+                unsafe { b::get_number_of_continuous_states::<M>(c, n) }
+            }
             $crate::__fmi3_unsupported! {
                 fmi3GetNumberOfVariableDependencies(_vr: u32, _n: *mut usize)
                     "per-element dependencies are not provided (providesPerElementDependencies=false)";
@@ -223,20 +265,9 @@ macro_rules! export_fmi3 {
                 fmi3SetShiftDecimal(_vr: Vr, _n: usize, _s: *const f64) "this FMU has no clocks";
                 fmi3SetShiftFraction(_vr: Vr, _n: usize, _counters: *const u64, _r: *const u64) "this FMU has no clocks";
                 fmi3EvaluateDiscreteStates() "discrete states are not evaluated apart (providesEvaluateDiscreteStates=false)";
-                fmi3EnterContinuousTimeMode() "this FMU is a co-simulation FMU only";
-                fmi3CompletedIntegratorStep(_no_prior: u8, _enter_event: *mut u8, _terminate: *mut u8)
-                    "this FMU is a co-simulation FMU only";
-                fmi3SetTime(_t: f64) "this FMU is a co-simulation FMU only";
-                fmi3SetContinuousStates(_x: *const f64, _n: usize) "this FMU is a co-simulation FMU only";
-                fmi3GetContinuousStateDerivatives(_dx: *mut f64, _n: usize) "this FMU is a co-simulation FMU only";
-                fmi3GetEventIndicators(_z: *mut f64, _n: usize) "this FMU is a co-simulation FMU only";
-                fmi3GetContinuousStates(_x: *mut f64, _n: usize) "this FMU is a co-simulation FMU only";
-                fmi3GetNominalsOfContinuousStates(_x: *mut f64, _n: usize) "this FMU is a co-simulation FMU only";
-                fmi3GetNumberOfEventIndicators(_n: *mut usize) "this FMU is a co-simulation FMU only";
-                fmi3GetNumberOfContinuousStates(_n: *mut usize) "this FMU is a co-simulation FMU only";
                 fmi3GetOutputDerivatives(_vr: Vr, _n: usize, _o: *const i32, _v: *mut f64, _nv: usize)
                     "output derivatives are not provided (maxOutputDerivativeOrder=0)";
-                fmi3ActivateModelPartition(_clock: u32, _t: f64) "this FMU is a co-simulation FMU only";
+                fmi3ActivateModelPartition(_clock: u32, _t: f64) "this FMU does not offer Scheduled Execution";
             }
         }
 

@@ -26,7 +26,7 @@ mod xml;
 pub use xml::{assert_kept_model_description3, assert_model_description3, model_description3};
 
 use crate::Model;
-use crate::instance::{CallResult, Failure, Instance, Phase, Standard};
+use crate::instance::{CallResult, Failure, Instance, Interface, Phase, Standard};
 use crate::logger::Log;
 use crate::variables::Type;
 
@@ -37,6 +37,7 @@ pub(crate) fn state_name(phase: Phase) -> &'static str {
         Phase::InitializationMode => "Initialization Mode",
         Phase::StepComplete => "Step Mode",
         Phase::EventMode => "Event Mode",
+        Phase::ContinuousTimeMode => "Continuous-Time Mode",
         Phase::Terminated => "Terminated",
         Phase::Error => "error",
         Phase::Fatal => "fatal",
@@ -53,46 +54,74 @@ pub(crate) fn type_name(ty: Type) -> &'static str {
     }
 }
 
-/// Sets of states in which a call is allowed (FMI 3.0, sections 2.3 and 4.2). Step Mode is the
-/// FMI 2.0 layer's step-complete phase; Fatal allows nothing but `fmi3FreeInstance`.
+/// Sets of states in which a call is allowed (FMI 3.0, sections 2.3, 3.2 and 4.2). Step Mode is
+/// the FMI 2.0 layer's step-complete phase; Fatal allows nothing but `fmi3FreeInstance`. Event
+/// Mode is a state of both interfaces; Step Mode only of co-simulation, Continuous-Time Mode only
+/// of Model Exchange.
 pub(crate) mod allowed {
-    use crate::instance::Phase::{self, *};
+    use crate::instance::Interface::{CoSimulation, ModelExchange};
+    use crate::instance::Mask;
+    use crate::instance::Phase::*;
 
-    const fn mask(phases: &[Phase]) -> u8 {
-        let mut m = 0;
-        let mut i = 0;
-        while i < phases.len() {
-            m |= phases[i].bit();
-            i += 1;
-        }
-        m
-    }
-
-    pub const ANY: u8 = mask(&[
+    pub const ANY: Mask = Mask::of(&[
         Instantiated,
         InitializationMode,
         EventMode,
         StepComplete,
+        ContinuousTimeMode,
         Terminated,
         Error,
     ]);
-    pub const ENTER_INIT: u8 = mask(&[Instantiated]);
-    pub const EXIT_INIT: u8 = mask(&[InitializationMode]);
-    pub const ENTER_EVENT: u8 = mask(&[StepComplete]);
-    pub const EVENT: u8 = mask(&[EventMode]);
-    pub const TERMINATE: u8 = mask(&[EventMode, StepComplete]);
-    pub const GET: u8 = mask(&[InitializationMode, EventMode, StepComplete, Terminated]);
-    pub const SET: u8 = mask(&[Instantiated, InitializationMode, EventMode, StepComplete]);
-    pub const DO_STEP: u8 = mask(&[StepComplete]);
-    pub const GET_STATE: u8 = mask(&[
+    pub const ENTER_INIT: Mask = Mask::of(&[Instantiated]);
+    pub const EXIT_INIT: Mask = Mask::of(&[InitializationMode]);
+    pub const ENTER_EVENT: Mask = Mask::of(&[StepComplete, ContinuousTimeMode]);
+    pub const EVENT: Mask = Mask::of(&[EventMode]);
+    pub const ENTER_STEP: Mask = Mask::of(&[EventMode]).only(CoSimulation);
+    pub const TERMINATE: Mask = Mask::of(&[EventMode, StepComplete, ContinuousTimeMode]);
+    pub const GET: Mask = Mask::of(&[
+        InitializationMode,
+        EventMode,
+        StepComplete,
+        ContinuousTimeMode,
+        Terminated,
+    ]);
+    pub const SET: Mask = Mask::of(&[
         Instantiated,
         InitializationMode,
         EventMode,
         StepComplete,
+        ContinuousTimeMode,
+    ]);
+    pub const DO_STEP: Mask = Mask::of(&[StepComplete]).only(CoSimulation);
+    pub const GET_STATE: Mask = Mask::of(&[
+        Instantiated,
+        InitializationMode,
+        EventMode,
+        StepComplete,
+        ContinuousTimeMode,
         Terminated,
     ]);
     /// Setting, freeing and serializing states also lead out of the error state.
-    pub const STATE: u8 = GET_STATE | mask(&[Error]);
+    pub const STATE: Mask = Mask::of(&[
+        Instantiated,
+        InitializationMode,
+        EventMode,
+        StepComplete,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ]);
+    pub const ENTER_CONTINUOUS_TIME: Mask = Mask::of(&[EventMode]).only(ModelExchange);
+    pub const CONTINUOUS_TIME: Mask = Mask::of(&[ContinuousTimeMode]).only(ModelExchange);
+    pub const SET_TIME: Mask = Mask::of(&[EventMode, ContinuousTimeMode]).only(ModelExchange);
+    /// Derivatives, event indicators, states and nominals.
+    pub const EVALUATE: Mask = Mask::of(&[
+        InitializationMode,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+    ])
+    .only(ModelExchange);
 }
 
 const INSTANCE3_MAGIC: u64 = 0x5041_4d46_4d55_3330; // "PAMFMU30"
@@ -111,8 +140,8 @@ pub(crate) struct Instance3<M: Model> {
 }
 
 impl<M: Model> Instance3<M> {
-    pub(crate) fn new(log: Log, event_mode_used: bool) -> Self {
-        let mut inner = Instance::new(log);
+    pub(crate) fn new(log: Log, interface: Interface, event_mode_used: bool) -> Self {
+        let mut inner = Instance::new(log, interface);
         inner.standard = Standard::Fmi3;
         Instance3 {
             magic: INSTANCE3_MAGIC,
@@ -154,13 +183,17 @@ impl<M: Model> Instance3<M> {
 
     pub(crate) fn exit_initialization(&mut self) -> CallResult {
         self.inner.exit_initialization()?;
-        if self.event_mode_used {
+        if self.event_mode_used && self.inner.interface == Interface::CoSimulation {
             self.inner.phase = Phase::EventMode;
         }
         Ok(())
     }
 
     pub(crate) fn enter_event_mode(&mut self) -> CallResult {
+        if self.inner.interface == Interface::ModelExchange {
+            self.inner.enter_event_mode();
+            return Ok(());
+        }
         if !self.event_mode_used {
             return Err(Failure::Refused(
                 "the instance was made with eventModeUsed = false, so Event Mode may not be entered".into(),
@@ -189,7 +222,10 @@ impl<M: Model> Instance3<M> {
     /// After `fmi3SetFMUState`: the instance is where the state was taken, before any set.
     pub(crate) fn after_restore(&mut self) {
         self.set_in_step_mode = false;
-        if self.inner.phase == Phase::EventMode && !self.event_mode_used {
+        if self.inner.phase == Phase::EventMode
+            && !self.event_mode_used
+            && self.inner.interface == Interface::CoSimulation
+        {
             self.inner.phase = Phase::StepComplete;
         }
     }

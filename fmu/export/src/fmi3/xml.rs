@@ -7,7 +7,10 @@ use super::type_name;
 use crate::logger::CATEGORIES;
 use crate::units::SI_UNITS;
 use crate::variables::{Causality, Start, Variable};
-use crate::xml::{check_table, escape, guid, number, write_unit_and_range};
+use crate::xml::{
+    check_table, escape, guid, initial_unknown, number, sorted, write_state_attributes,
+    write_unit_and_range,
+};
 use crate::{Model, ModelInfo};
 
 /// Name of the independent variable FMI 3.0 requires (section 2.4.7.4); the table may not use it.
@@ -45,6 +48,13 @@ pub fn model_description3(info: &ModelInfo) -> String {
         escape(info.version),
         env!("CARGO_PKG_VERSION"),
     );
+    if info.model_exchange {
+        let _ = writeln!(
+            w,
+            r#"  <ModelExchange modelIdentifier="{}" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" needsCompletedIntegratorStep="false" providesEvaluateDiscreteStates="false"/>"#,
+            escape(info.model_identifier)
+        );
+    }
     let _ = writeln!(
         w,
         r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="true" providesEvaluateDiscreteStates="false"/>"#,
@@ -108,7 +118,7 @@ pub fn model_description3(info: &ModelInfo) -> String {
         .iter()
         .filter(|v| v.causality == Causality::Output)
     {
-        let deps: Vec<String> = v.depends_on.iter().map(u32::to_string).collect();
+        let deps: Vec<String> = sorted(v.depends_on).map(|d| d.to_string()).collect();
         let kinds: Vec<&str> = v.depends_on.iter().map(|_| "dependent").collect();
         let _ = writeln!(
             w,
@@ -118,13 +128,22 @@ pub fn model_description3(info: &ModelInfo) -> String {
             kinds.join(" ")
         );
     }
-    for v in info.variables.iter().filter(|v| {
-        matches!(
-            v.causality,
-            Causality::Output | Causality::CalculatedParameter
-        )
-    }) {
+    for v in info.derivatives() {
+        let deps: Vec<String> = sorted(v.depends_on).map(|d| d.to_string()).collect();
+        let kinds: Vec<&str> = v.depends_on.iter().map(|_| "dependent").collect();
+        let _ = writeln!(
+            w,
+            r#"    <ContinuousStateDerivative valueReference="{}" dependencies="{}" dependenciesKind="{}"/>"#,
+            v.vr,
+            deps.join(" "),
+            kinds.join(" ")
+        );
+    }
+    for v in info.variables.iter().filter(|v| initial_unknown(info, v)) {
         let _ = writeln!(w, r#"    <InitialUnknown valueReference="{}"/>"#, v.vr);
+    }
+    for v in info.event_indicators() {
+        let _ = writeln!(w, r#"    <EventIndicator valueReference="{}"/>"#, v.vr);
     }
     let _ = writeln!(w, "  </ModelStructure>");
     let _ = writeln!(w, "</fmiModelDescription>");
@@ -146,6 +165,7 @@ fn write_variable(w: &mut String, v: &Variable) {
         let _ = write!(w, r#" initial="{initial}""#);
     }
     write_unit_and_range(w, v);
+    write_state_attributes(w, v, 0);
     match v.start {
         Start::None => {}
         Start::Real(x) => {

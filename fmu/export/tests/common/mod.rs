@@ -57,6 +57,7 @@ pub static INFO: ModelInfo = ModelInfo {
     variables: VARIABLES,
     extra_units: &[],
     default_experiment: (0.0, 1.0, 0.01),
+    model_exchange: false,
 };
 
 #[derive(Clone, Debug, Default)]
