@@ -256,3 +256,76 @@ fn a_model_exchange_component_is_not_written_as_ssp() {
     );
     assert!(!ssp.exists(), "no archive written");
 }
+
+/// The paper's closed loop (examples/paper.toml: PamReference, NdotsController, PamPlant; 20 s at
+/// h = 1e-4 s) with the plant as co-simulation (its exact integrator) and as Model Exchange
+/// (pamsim's DOPRI5 at rtol 1e-10, atol 1e-12 x the nominals, the controller's command held and
+/// an input event at every step), also after a reset of the kept instances. Bound: 1e-6 m; the
+/// integrator's global error at these tolerances is ~1e-12 m, so the loop can only leave the
+/// bound if the events or the held input were handled differently from the exact integrator.
+#[test]
+fn paper_loop_with_the_plant_as_model_exchange_matches_co_simulation() {
+    use fmi_cosim::instance::Interface;
+    use fmi_cosim::master::{Instances, System, load_fmus};
+    use fmi_cosim::record::MemoryRecorder;
+    use fmi_cosim::scenario::Scenario;
+
+    common::fmu_dir();
+    let path = common::workspace().join("examples/paper.toml");
+    let cs = Scenario::from_file(&path).unwrap();
+    let mut me = cs.clone();
+    let plant = me
+        .components
+        .iter_mut()
+        .find(|c| c.name == "plant")
+        .unwrap();
+    plant.interface = Some(Interface::ModelExchange);
+    plant.rtol = Some(1e-10);
+    plant.atol = Some(1e-12);
+    let fmus = load_fmus(&cs).unwrap();
+    fn run<'f>(
+        scenario: &Scenario,
+        path: &Path,
+        fmus: &'f [(std::path::PathBuf, fmi_cosim::loader::Fmu)],
+        kept: &mut Instances<'f>,
+    ) -> (MemoryRecorder, fmi_cosim::master::RunSummary) {
+        let system = System::build(scenario, path, fmus).unwrap();
+        let mut memory = MemoryRecorder::with_rows(system.recorded_rows() as usize);
+        let summary = system.run_reusing(kept, &mut memory).unwrap();
+        (memory, summary)
+    }
+    let (cs_run, _) = run(&cs, &path, &fmus, &mut Instances::default());
+    let mut kept = Instances::default();
+    let mut first: Option<Vec<f64>> = None;
+    for attempt in 0..2 {
+        let (me_run, summary) = run(&me, &path, &fmus, &mut kept);
+        // The run after the reset repeats the first one bit for bit.
+        let y = me_run.column("plant.y").unwrap().to_vec();
+        if let Some(first) = &first {
+            assert!(*first == y, "the run after fmi2Reset differs");
+        }
+        first = Some(y);
+        let (y_cs, y_me) = (
+            cs_run.column("plant.y").unwrap(),
+            me_run.column("plant.y").unwrap(),
+        );
+        assert_eq!(y_cs.len(), y_me.len());
+        let worst = y_cs
+            .iter()
+            .zip(y_me)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let (name, counts) = &summary.model_exchange[0];
+        assert_eq!(name, "plant");
+        assert_eq!(
+            counts.input_events, summary.steps,
+            "an input event at every step"
+        );
+        assert!(counts.state_events > 0, "the loop reverses the velocity");
+        println!(
+            "run {attempt}: max |y_ME - y_CS| = {worst:.1e} m over 20 s, {} state events, {} integrator steps",
+            counts.state_events, counts.steps
+        );
+        assert!(worst <= 1e-6, "max |y_ME - y_CS| = {worst:e} m");
+    }
+}

@@ -609,6 +609,8 @@ impl Component for MeComponent {
         self.counts = Counts::default();
         self.next_event = None;
         self.last_step = 0.0;
+        // A fresh solver: the next run repeats this one bit for bit.
+        self.solver = Solver::new(self.nx, &self.tolerances);
         self.held_real.clear();
         self.held_int.clear();
         self.held_bool.clear();
