@@ -43,6 +43,15 @@ pub const QUICK_STOP: f64 = 1.0;
 /// Direct and FMU runs must end within this distance [m]: both do the same arithmetic in the same
 /// order, so only rounding in the last bits of a position of about 1e-2 m may differ.
 pub const AGREEMENT: f64 = 1e-12;
+/// The Model Exchange plant ends within this distance [m] of the co-simulation one: pamsim's
+/// integrator at [`ME_RTOL`] against the exact integrator (the test suite measures 4e-14 m over
+/// 20 s and holds it to 1e-6 m).
+pub const ME_AGREEMENT: f64 = 1e-9;
+/// Relative tolerance of the Model Exchange plant's integrator (absolute: [`ME_ATOL`] x the
+/// nominals), the tolerances of the test that checks it against co-simulation.
+pub const ME_RTOL: f64 = 1e-10;
+/// Absolute tolerance of the Model Exchange plant's integrator, per unit of nominal.
+pub const ME_ATOL: f64 = 1e-12;
 /// The decay rate the controller FMUs impose by default [1/s] (docs/paper-reading.md, Controllers: alpha = 20).
 const ALPHA: f64 = 20.0;
 /// NdotsController's default observer gains (docs/paper-reading.md,
@@ -200,6 +209,9 @@ pub struct LoopBench {
     pub pamsim3: Option<Way>,
     /// fmpy's `FMU2Slave` loop, when run.
     pub fmpy: Option<Way>,
+    /// Through pamsim with PamPlant as Model Exchange under pamsim's integrator (NDOTS, when
+    /// the packed PamPlant has that interface).
+    pub pamsim_me: Option<Way>,
 }
 
 /// Everything one benchmark run measured.
@@ -358,23 +370,40 @@ fn pamsim_loops<'f>(
 ) -> Result<Vec<PamsimLoop<'f>>, Error> {
     CONTROLLERS
         .iter()
-        .map(|&(controller, file)| {
-            let plant = BTreeMap::from([("load".to_owned(), Value::Float(0.0))]);
-            let mut s = compare::scenario(dir, file, plant, BTreeMap::new());
-            s.stop = stop;
-            let origin = PathBuf::from(format!("bench {controller}"));
-            let full = System::build(&s, &origin, fmus)?;
-            // One step, without the metric that starts at 0.5 s.
-            s.stop = STEP;
-            s.metrics.clear();
-            let one_step = System::build(&s, &origin, fmus)?;
-            Ok(PamsimLoop {
-                controller,
-                full,
-                one_step,
-            })
-        })
+        .map(|&(controller, file)| pamsim_loop(dir, stop, fmus, controller, file, false))
         .collect()
+}
+
+/// The loop of `controller` (FMU `file`), the plant as Model Exchange when `model_exchange`.
+fn pamsim_loop<'f>(
+    dir: &Path,
+    stop: f64,
+    fmus: &'f [(PathBuf, Fmu)],
+    controller: &'static str,
+    file: &str,
+    model_exchange: bool,
+) -> Result<PamsimLoop<'f>, Error> {
+    let plant = BTreeMap::from([("load".to_owned(), Value::Float(0.0))]);
+    let mut s = compare::scenario(dir, file, plant, BTreeMap::new());
+    s.stop = stop;
+    if model_exchange {
+        for c in s.components.iter_mut().filter(|c| c.name == "plant") {
+            c.interface = Some(fmi_cosim::instance::Interface::ModelExchange);
+            c.rtol = Some(ME_RTOL);
+            c.atol = Some(ME_ATOL);
+        }
+    }
+    let origin = PathBuf::from(format!("bench {controller}"));
+    let full = System::build(&s, &origin, fmus)?;
+    // One step, without the metric that starts at 0.5 s.
+    s.stop = STEP;
+    s.metrics.clear();
+    let one_step = System::build(&s, &origin, fmus)?;
+    Ok(PamsimLoop {
+        controller,
+        full,
+        one_step,
+    })
 }
 
 /// Runs `system` into memory: its duration, final `plant.y` and first metric's max.
@@ -497,6 +526,21 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         })
         .collect::<Result<_, _>>()?;
     let loops = pamsim_loops(dir, options.stop, &fmus)?;
+    let has_me = fmus.iter().any(|(_, f)| {
+        f.model_name() == "PamPlant"
+            && f.has_interface(fmi_cosim::instance::Interface::ModelExchange)
+    });
+    let me_loop = match CONTROLLERS.iter().find(|(c, _)| *c == "NDOTS") {
+        Some(&(controller, file)) if has_me => Some(pamsim_loop(
+            dir,
+            options.stop,
+            &fmus,
+            controller,
+            file,
+            true,
+        )?),
+        _ => None,
+    };
     let fmus3: Vec<(PathBuf, Fmu)> = match &options.fmu3_dir {
         Some(dir3) => compare::FMU_FILES
             .iter()
@@ -533,6 +577,7 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
             pamsim: Way::default(),
             pamsim3: loops3.as_ref().map(|_| Way::default()),
             fmpy: None,
+            pamsim_me: None,
         })
         .collect();
     let mut csv = Timing::default();
@@ -547,6 +592,9 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         });
         let counted = round > 0;
         time_loops(&loops, loops3.as_deref(), &mut results, steps, counted)?;
+        if let Some(me) = &me_loop {
+            time_model_exchange(me, &mut results, counted)?;
+        }
         let (elapsed, plant_elapsed, synthesis_elapsed) =
             time_others(&csv_system, &csv_path, &commands)?;
         if counted {
@@ -636,6 +684,36 @@ fn time_loops(
             (way.y_final, way.max_error) = (y3, max3);
         }
     }
+    Ok(())
+}
+
+/// One round of the NDOTS loop with the plant as Model Exchange, checked against the
+/// co-simulation loop's end; the times are kept when the round is `counted`.
+fn time_model_exchange(
+    me: &PamsimLoop,
+    results: &mut [LoopBench],
+    counted: bool,
+) -> Result<(), BenchError> {
+    let Some(result) = results.iter_mut().find(|l| l.controller == me.controller) else {
+        return Ok(());
+    };
+    let (setup, _, _) = run_pamsim(&me.one_step, me.controller)?;
+    let (whole, y, max) = run_pamsim(&me.full, me.controller)?;
+    if (y - result.pamsim.y_final).abs() > ME_AGREEMENT {
+        return Err(BenchError::Disagree {
+            controller: me.controller,
+            what: "final y [m]",
+            master: "pamsim, the plant as Model Exchange",
+            direct: result.pamsim.y_final,
+            other: y,
+        });
+    }
+    let way = result.pamsim_me.get_or_insert_with(Way::default);
+    if counted {
+        way.whole.runs.push(whole);
+        way.setup.runs.push(setup);
+    }
+    (way.y_final, way.max_error) = (y, max);
     Ok(())
 }
 
@@ -779,6 +857,7 @@ pub fn table(report: &Report) -> String {
             ("pamsim", Some(&l.pamsim)),
             ("pamsim FMI 3.0", l.pamsim3.as_ref()),
             ("fmpy", l.fmpy.as_ref()),
+            ("pamsim, plant as Model Exchange", l.pamsim_me.as_ref()),
         ];
         for (name, way) in ways {
             if let Some(w) = way {
@@ -851,6 +930,15 @@ fn ratios(s: &mut String, report: &Report) {
                 l.controller,
                 ratio(f.whole.median(), l.pamsim.whole.median()),
                 ratio(f.stepping(), l.pamsim.stepping())
+            );
+        }
+        if let Some(me) = &l.pamsim_me {
+            let _ = writeln!(
+                s,
+                "| {} plant as Model Exchange / exact co-simulation plant | {:.1} | {:.1} |",
+                l.controller,
+                ratio(me.whole.median(), l.pamsim.whole.median()),
+                ratio(me.stepping(), l.pamsim.stepping())
             );
         }
     }

@@ -58,6 +58,20 @@ fn direct_and_pamsim_agree_on_every_loop() {
         assert!(d.max_error > 0.0 && d.max_error < 1e-3, "{}", l.controller);
         assert_eq!(d.whole.runs.len(), 1);
         assert_eq!(p.setup.runs.len(), 1);
+        // NDOTS also runs with PamPlant as Model Exchange under pamsim's integrator, ending
+        // within bench::ME_AGREEMENT of the exact co-simulation plant.
+        match (l.controller, &l.pamsim_me) {
+            ("NDOTS", Some(me)) => assert!(
+                (me.y_final - p.y_final).abs() <= bench::ME_AGREEMENT,
+                "NDOTS with the plant as Model Exchange: final y {:e} m, co-simulation {:e} m",
+                me.y_final,
+                p.y_final
+            ),
+            ("NDOTS", None) => {
+                panic!("the NDOTS loop with the plant as Model Exchange did not run")
+            }
+            (_, me) => assert!(me.is_none(), "{}", l.controller),
+        }
         // The FMI 3.0 loop runs the same binaries through the other API: the same bits.
         let p3 = l.pamsim3.as_ref().expect("the FMI 3.0 loop was run");
         assert_eq!(
