@@ -67,10 +67,25 @@ fn exact(t: f64) -> ((f64, f64, u32), Vec<f64>) {
     }
 }
 
-#[test]
-fn bouncing_ball_with_a_kick_matches_its_closed_form() {
+/// The counts pamsim printed for `ball`: state, time, step and input events.
+fn counts(stdout: &str) -> [u64; 4] {
+    let line = stdout
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("ball (Model Exchange): "))
+        .unwrap_or_else(|| panic!("no Model Exchange counts in {stdout}"));
+    let numbers: Vec<u64> = line
+        .split(", ")
+        .take(4)
+        .map(|part| part.split(' ').next().unwrap().parse().unwrap())
+        .collect();
+    [numbers[0], numbers[1], numbers[2], numbers[3]]
+}
+
+/// Runs the ball (compiled with `defines`) and checks it against the closed form; returns the
+/// event counts, the number of bounces and the worst error.
+fn ball_against_closed_form(defines: &[String]) -> ([u64; 4], usize, f64) {
     let dir = tempfile::tempdir().unwrap();
-    ball_fmu_with(dir.path(), "Ball.fmu", BALL_XML, &[]);
+    ball_fmu_with(dir.path(), "Ball.fmu", BALL_XML, defines);
     let toml = scenario(dir.path(), "rtol = 1e-10\natol = 1e-12");
     let csv = dir.path().join("out.csv");
     let out = pamsim(&[
@@ -94,8 +109,7 @@ fn bouncing_ball_with_a_kick_matches_its_closed_form() {
     for row in &rows {
         let ((h, v, n), _) = exact(row[0]);
         // A bounce within the tolerance of a communication point may be on either side of it.
-        let near_bounce = bounce_times.iter().any(|b| (b - row[0]).abs() < 1e-9);
-        if near_bounce {
+        if bounce_times.iter().any(|b| (b - row[0]).abs() < 1e-9) {
             continue;
         }
         assert!(
@@ -113,24 +127,33 @@ fn bouncing_ball_with_a_kick_matches_its_closed_form() {
         assert_eq!(row[3], f64::from(n), "bounces at t = {}", row[0]);
         worst = worst.max((row[1] - h).abs()).max((row[2] - v).abs());
     }
-    // The run's counts: every bounce a state event, the kick the one time event.
-    let counts = format!(
-        "ball (Model Exchange): {} state events, 1 time events, 0 step events, 0 input events",
-        bounce_times.len()
-    );
-    assert!(
-        out.stdout.contains(&counts),
-        "{}\nexpected: {counts}",
-        out.stdout
-    );
     assert!(
         bounce_times.len() >= 3,
         "the run bounces {} times",
         bounce_times.len()
     );
+    (counts(&out.stdout), bounce_times.len(), worst)
+}
+
+#[test]
+fn bouncing_ball_with_a_kick_matches_its_closed_form() {
+    let (counts, bounces, worst) = ball_against_closed_form(&[]);
+    // Every bounce a state event, the kick the one time event; the ball has no inputs.
+    assert_eq!(counts, [bounces as u64, 1, 0, 0]);
+    println!("ball: {bounces} bounces, 1 kick, max |error| of h and v {worst:.1e} m");
+}
+
+#[test]
+fn step_events_change_nothing_and_are_counted() {
+    let (counts, bounces, worst) = ball_against_closed_form(&["-DSTEP_EVENT_EVERY=3".into()]);
+    assert_eq!([counts[0], counts[1], counts[3]], [bounces as u64, 1, 0]);
+    assert!(
+        counts[2] > 0,
+        "every third completed step asks for Event Mode"
+    );
     println!(
-        "ball: {} bounces, 1 kick, max |error| of h and v {worst:.1e} (bound {bound:.0e})",
-        bounce_times.len()
+        "ball with step events: {} step events, max |error| {worst:.1e} m",
+        counts[2]
     );
 }
 

@@ -8,6 +8,8 @@
  *
  * Outputs: h, v, and bounces (the number of bounces so far, a discrete Integer).
  * Compiled with -DNAN_AFTER=t, fmi2GetDerivatives gives a NaN velocity derivative from time t on.
+ * Compiled with -DSTEP_EVENT_EVERY=n, every n-th fmi2CompletedIntegratorStep asks for Event Mode
+ * (a step event, at which nothing changes).
  * fmi2GetEventIndicators refuses (fmi2Error and a log line) an ni other than 1, and
  * fmi2GetDerivatives and the state functions an nx other than 2. */
 #include <float.h>
@@ -52,7 +54,7 @@ enum { INSTANTIATED, INITIALIZATION, EVENT, CONTINUOUS, TERMINATED };
 
 typedef struct {
     double h, v, g, e, h0, t_kick, dv, t;
-    int bounces, kicked, mode;
+    int bounces, kicked, mode, completed;
     fmi2CallbackFunctions cb;
     char name[64];
 } Model;
@@ -177,6 +179,10 @@ EXPORT fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean no_se
     if (m->mode != CONTINUOUS) return refuse(m, "fmi2CompletedIntegratorStep: illegal call sequence");
     *enter = 0;
     *terminate = 0;
+    m->completed += 1;
+#ifdef STEP_EVENT_EVERY
+    if (m->completed % STEP_EVENT_EVERY == 0) *enter = 1;
+#endif
     return fmi2OK;
 }
 
