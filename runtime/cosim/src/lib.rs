@@ -3,8 +3,9 @@
 //!
 //! It loads any FMI 2.0 or FMI 3.0 co-simulation FMU ([`loader`]: the archive is checked and
 //! extracted within documented bounds before any library is opened), creates instances with its
-//! own callbacks ([`instance`], [`instance3`]), all driven through one [`component::Component`]
-//! trait, wires instances as a TOML scenario or an SSP 1.0 system says ([`scenario`], [`ssp`]), steps them at a fixed
+//! own callbacks ([`instance`], [`instance3`]), integrates FMI 2.0 Model Exchange FMUs between
+//! communication points so that they step like co-simulation ones ([`me`]), all driven through
+//! one [`component::Component`] trait, wires instances as a TOML scenario or an SSP 1.0 system says ([`scenario`], [`ssp`]), steps them at a fixed
 //! communication step ([`master`]), records to CSV or memory ([`record`]), shows what the FMUs
 //! log ([`logging`]) and describes an FMU ([`info`]). Every error is one line that names the file
 //! ([`error`]).
