@@ -46,8 +46,13 @@ def test_model_description_is_fmi3_co_simulation_with_true_flags(identifier):
     path = fmu3_file(identifier)
     md = read_model_description(str(path), validate=True, validate_model_structure=True)
     assert md.fmiVersion == "3.0"
-    assert md.modelExchange is None and md.scheduledExecution is None
+    assert md.scheduledExecution is None
     assert md.coSimulation.modelIdentifier == identifier
+    # The plant and the reference are Model Exchange FMUs too; the controllers, sampled-data laws, are not.
+    if identifier in CONTROLLERS:
+        assert md.modelExchange is None
+    else:
+        assert md.modelExchange.modelIdentifier == identifier
     with zipfile.ZipFile(path) as archive:
         assert f"binaries/x86_64-linux/{identifier}.so" in archive.namelist()
         xml = archive.read("modelDescription.xml")

@@ -106,8 +106,13 @@ def test_model_description_reads_and_is_co_simulation(identifier, capsys):
     path = fmu_file(identifier)
     md = read_model_description(str(path), validate=True)
     assert md.fmiVersion == "2.0"
-    assert md.coSimulation is not None and md.modelExchange is None
+    assert md.coSimulation is not None
     assert md.coSimulation.modelIdentifier == identifier
+    # The plant and the reference are Model Exchange FMUs too; the controllers, sampled-data laws, are not.
+    if identifier in ("PidController", "TsController", "NdotsController"):
+        assert md.modelExchange is None
+    else:
+        assert md.modelExchange.modelIdentifier == identifier
     fmpy.dump(str(path))
     assert identifier in capsys.readouterr().out
 

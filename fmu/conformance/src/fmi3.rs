@@ -159,6 +159,12 @@ pub struct Description3 {
     pub default_experiment: (f64, Option<f64>, Option<f64>),
     /// The variables, in document order.
     pub variables: Vec<Variable3>,
+    /// A `<ModelExchange>` element is there.
+    pub model_exchange: bool,
+    /// `ModelStructure/ContinuousStateDerivative` elements: the number of continuous states.
+    pub states: usize,
+    /// `ModelStructure/EventIndicator` elements: the number of event indicators.
+    pub event_indicators: usize,
 }
 
 impl Description3 {
@@ -173,6 +179,11 @@ impl Description3 {
         let number =
             |n: roxmltree::Node, a: &str| n.attribute(a).and_then(|v| v.parse::<f64>().ok());
         let cs = child("CoSimulation").ok_or("no CoSimulation")?;
+        let count = |name: &str| {
+            child("ModelStructure").map_or(0, |ms| {
+                ms.children().filter(|n| n.has_tag_name(name)).count()
+            })
+        };
         let experiment = child("DefaultExperiment");
         let variables = child("ModelVariables")
             .ok_or("no ModelVariables")?
@@ -213,6 +224,9 @@ impl Description3 {
                 experiment.and_then(|e| number(e, "stepSize")),
             ),
             variables,
+            model_exchange: child("ModelExchange").is_some(),
+            states: count("ContinuousStateDerivative"),
+            event_indicators: count("EventIndicator"),
         })
     }
 

@@ -261,7 +261,7 @@ fn calls() -> Vec<(&'static str, &'static [S], Call)> {
             // SAFETY: a live instance.
             unsafe { (i.fmu.api.set_time)(i.raw(), 0.0) }
         }),
-        ("fmi3GetNumberOfContinuousStates", &[], |i, _, _| {
+        ("fmi3GetNumberOfContinuousStates", ALL, |i, _, _| {
             let mut n = 0usize;
             // SAFETY: a writable count.
             unsafe { (i.fmu.api.get_number_of_continuous_states)(i.raw(), &mut n) }
@@ -505,7 +505,7 @@ fn bad_arguments_are_refused_with_a_message_and_change_nothing() {
             "{}: refused calls left the instance usable",
             fmu.id()
         );
-        // Instantiation: a wrong token, Model Exchange and Scheduled Execution are refused.
+        // Instantiation: a wrong token is refused, and Model Exchange by a co-simulation FMU.
         let mut wrong = fmu.token().to_bytes().to_vec();
         wrong[1] ^= 1;
         let wrong = std::ffi::CString::new(wrong).unwrap();
@@ -538,7 +538,15 @@ fn bad_arguments_are_refused_with_a_message_and_change_nothing() {
                 ),
             )
         };
-        assert!(bad.is_null() && me.is_null(), "{}", fmu.id());
+        assert!(bad.is_null(), "{}", fmu.id());
+        // A co-simulation-only FMU refuses Model Exchange; the suite of Model Exchange checks
+        // the others.
+        let exchange = fmu.description.model_exchange;
+        assert_eq!(me.is_null(), !exchange, "{}", fmu.id());
+        if !me.is_null() {
+            // SAFETY: a live instance made just above, freed once.
+            unsafe { (api.free_instance)(me) };
+        }
         let messages = capture.take();
         assert!(
             messages
@@ -547,9 +555,10 @@ fn bad_arguments_are_refused_with_a_message_and_change_nothing() {
             "{messages:?}"
         );
         assert!(
-            messages
-                .iter()
-                .any(|(_, _, t)| t.contains("co-simulation FMU only")),
+            exchange
+                || messages
+                    .iter()
+                    .any(|(_, _, t)| t.contains("co-simulation FMU only")),
             "{messages:?}"
         );
         cases += 2;

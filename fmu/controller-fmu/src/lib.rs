@@ -3,6 +3,9 @@
 //! name only) and, in [`ts`], the variables, design and outputs of the T-S fuzzy controller that
 //! TsController and NdotsController build on.
 //!
+//! The controllers are co-simulation FMUs only: sampled-data laws, evaluated at communication
+//! points with the command held between them, so they have no Model Exchange interface.
+//!
 //! A plain library: each FMU crate exports its own fmi2 functions with `fmi2_export::export_fmu!`.
 
 #![forbid(unsafe_code)]

@@ -1,5 +1,9 @@
 //! The PamReference FMU: the paper's reference trajectory
 //! `y_ref = offset - amplitude cos(2 pi freq t)` (eq 51) and its analytic derivatives.
+//!
+//! Model Exchange: no continuous states, no event indicators and no time events (the outputs are
+//! smooth functions of time, so `nextEventTimeDefined` stays false); the outputs are evaluated at
+//! the time the importer sets.
 
 #![forbid(unsafe_code)]
 
@@ -28,7 +32,7 @@ static INFO: ModelInfo = ModelInfo {
     variables: &VARIABLES,
     extra_units: &[],
     default_experiment: (0.0, 20.0, 1e-4),
-    model_exchange: false,
+    model_exchange: true,
 };
 
 /// The reference FMU: the trajectory its parameters describe; the outputs are a function of time.
@@ -87,6 +91,15 @@ impl Model for PamReference {
 
     fn restore(&mut self, values: &Values, _input: &mut StateReader<'_>) -> Result<(), StateError> {
         self.reference = reference(values);
+        Ok(())
+    }
+
+    fn enter_model_exchange(&mut self, _values: &mut Values, _log: &Log) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    fn evaluate(&mut self, values: &mut Values, time: f64) -> Result<(), ModelError> {
+        self.write_outputs(values, time);
         Ok(())
     }
 }
