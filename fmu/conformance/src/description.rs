@@ -121,6 +121,12 @@ pub struct Description {
     pub default_experiment: (f64, Option<f64>, Option<f64>),
     /// Every scalar variable in document order.
     pub variables: Vec<ScalarVariable>,
+    /// A `<ModelExchange>` element is there.
+    pub model_exchange: bool,
+    /// `ModelStructure/Derivatives/Unknown` elements: the number of continuous states.
+    pub states: usize,
+    /// `numberOfEventIndicators`.
+    pub event_indicators: usize,
 }
 
 fn attr_f64(node: roxmltree::Node, name: &str) -> Result<Option<f64>, String> {
@@ -248,6 +254,17 @@ impl Description {
             log_categories,
             default_experiment,
             variables,
+            model_exchange: root.children().any(|n| n.has_tag_name("ModelExchange")),
+            states: root
+                .descendants()
+                .find(|n| n.has_tag_name("Derivatives"))
+                .map_or(0, |d| {
+                    d.children().filter(|n| n.has_tag_name("Unknown")).count()
+                }),
+            event_indicators: root
+                .attribute("numberOfEventIndicators")
+                .and_then(|n| n.parse().ok())
+                .unwrap_or(0),
         })
     }
 

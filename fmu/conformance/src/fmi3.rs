@@ -418,6 +418,34 @@ impl Fmu3 {
         &self.token
     }
 
+    /// `fmi3InstantiateModelExchange` with valid arguments; on failure, the messages logged.
+    pub fn instantiate_me(&self, name: &str) -> Result<Instance3<'_>, Vec<Message3>> {
+        let name = CString::new(name).expect("an instance name without NUL");
+        let capture = Box::<Capture3>::default();
+        // SAFETY: valid NUL-terminated strings; the capture is boxed and owned by the returned
+        // instance, so it outlives it.
+        let c = unsafe {
+            (self.api.instantiate_model_exchange)(
+                name.as_ptr(),
+                self.token.as_ptr(),
+                self.resources.as_ptr(),
+                false,
+                false,
+                capture.environment(),
+                Some(log_message),
+            )
+        };
+        if c.is_null() {
+            return Err(capture.take());
+        }
+        Ok(Instance3 {
+            fmu: self,
+            c,
+            capture,
+            freed: false,
+        })
+    }
+
     /// `fmi3InstantiateCoSimulation` with valid arguments; on failure, the messages logged.
     pub fn instantiate(
         &self,

@@ -89,6 +89,16 @@ api! {
     get_integer_status: fmi2GetIntegerStatusTYPE = "fmi2GetIntegerStatus",
     get_boolean_status: fmi2GetBooleanStatusTYPE = "fmi2GetBooleanStatus",
     get_string_status: fmi2GetStringStatusTYPE = "fmi2GetStringStatus",
+    enter_event_mode: fmi2EnterEventModeTYPE = "fmi2EnterEventMode",
+    new_discrete_states: fmi2NewDiscreteStatesTYPE = "fmi2NewDiscreteStates",
+    enter_continuous_time_mode: fmi2EnterContinuousTimeModeTYPE = "fmi2EnterContinuousTimeMode",
+    completed_integrator_step: fmi2CompletedIntegratorStepTYPE = "fmi2CompletedIntegratorStep",
+    set_time: fmi2SetTimeTYPE = "fmi2SetTime",
+    set_continuous_states: fmi2SetContinuousStatesTYPE = "fmi2SetContinuousStates",
+    get_derivatives: fmi2GetDerivativesTYPE = "fmi2GetDerivatives",
+    get_event_indicators: fmi2GetEventIndicatorsTYPE = "fmi2GetEventIndicators",
+    get_continuous_states: fmi2GetContinuousStatesTYPE = "fmi2GetContinuousStates",
+    get_nominals_of_continuous_states: fmi2GetNominalsOfContinuousStatesTYPE = "fmi2GetNominalsOfContinuousStates",
 }
 
 /// Why an `.fmu` could not be loaded.
@@ -388,6 +398,15 @@ impl Fmu {
     /// `fmi2Instantiate` with valid arguments (co-simulation, this FMU's GUID and resources,
     /// debug logging off); on failure, the messages the FMU logged.
     pub fn instantiate(&self, name: &str) -> Result<Instance<'_>, Vec<Message>> {
+        self.instantiate_as(name, sys::fmi2Type_fmi2CoSimulation)
+    }
+
+    /// `fmi2Instantiate` for Model Exchange.
+    pub fn instantiate_me(&self, name: &str) -> Result<Instance<'_>, Vec<Message>> {
+        self.instantiate_as(name, sys::fmi2Type_fmi2ModelExchange)
+    }
+
+    fn instantiate_as(&self, name: &str, ty: sys::fmi2Type) -> Result<Instance<'_>, Vec<Message>> {
         let name = CString::new(name).expect("an instance name without NUL");
         let capture = Capture::new();
         let callbacks = Box::new(capture.callbacks());
@@ -396,7 +415,7 @@ impl Fmu {
         let c = unsafe {
             (self.api.instantiate)(
                 name.as_ptr(),
-                sys::fmi2Type_fmi2CoSimulation,
+                ty,
                 self.guid.as_ptr(),
                 self.resource_uri.as_ptr(),
                 &*callbacks,

@@ -618,14 +618,6 @@ fn instantiate_refuses_bad_arguments() {
             ("null GUID", c"a".as_ptr(), cs, null(), res, &["fmuGUID"]),
             ("null name", null(), cs, guid, res, &["instanceName"]),
             ("empty name", c"".as_ptr(), cs, guid, res, &["instanceName"]),
-            (
-                "model exchange",
-                c"a".as_ptr(),
-                sys::fmi2Type_fmi2ModelExchange,
-                guid,
-                res,
-                &["co-simulation"],
-            ),
             ("unknown type", c"a".as_ptr(), 7, guid, res, &["fmuType"]),
             (
                 "null resources",
@@ -660,6 +652,17 @@ fn instantiate_refuses_bad_arguments() {
                 &["fmuResourceLocation"],
             ),
         ];
+        // Model Exchange by an FMU without it (the model_exchange suite checks the others).
+        if !fmu.description.model_exchange {
+            cases.push((
+                "model exchange",
+                c"a".as_ptr(),
+                sys::fmi2Type_fmi2ModelExchange,
+                guid,
+                res,
+                &["co-simulation"],
+            ));
+        }
         if let Some(g) = &other_guid {
             cases.push((
                 "GUID of another FMU",
