@@ -123,11 +123,13 @@ fn instance_in(fmu: &Fmu, state: S) -> Option<Instance<'_>> {
     let mut info = event_info();
     // SAFETY: a live instance and a writable event info.
     assert_eq!(
+        // SAFETY: the buffers hold the lengths passed (or are null where refused); a live instance.
         unsafe { (fmu.api.new_discrete_states)(inst.raw(), &mut info) },
         OK
     );
     // SAFETY: a live instance.
     assert_eq!(
+        // SAFETY: the buffers hold the lengths passed (or are null where refused); a live instance.
         unsafe { (fmu.api.enter_continuous_time_mode)(inst.raw()) },
         OK
     );
@@ -317,6 +319,7 @@ fn fmi2_bad_vectors_are_refused_with_a_message_and_change_nothing() {
         let raw = inst.raw();
         // SAFETY: `x` holds `nx` values.
         assert_eq!(
+            // SAFETY: the buffers hold the lengths passed (or are null where refused); a live instance.
             unsafe { (fmu.api.get_continuous_states)(raw, x.as_mut_ptr(), nx) },
             OK
         );
@@ -376,6 +379,7 @@ fn fmi2_bad_vectors_are_refused_with_a_message_and_change_nothing() {
         if nx > 0 {
             // SAFETY: a null pointer for a non-empty vector, which the FMU must refuse.
             assert_eq!(
+                // SAFETY: the buffers hold the lengths passed (or are null where refused); a live instance.
                 unsafe { (fmu.api.set_continuous_states)(raw, null(), nx) },
                 ERROR
             );
@@ -384,6 +388,7 @@ fn fmi2_bad_vectors_are_refused_with_a_message_and_change_nothing() {
             nan[0] = f64::NAN;
             // SAFETY: `nan` holds `nx` values.
             assert_eq!(
+                // SAFETY: the buffers hold the lengths passed (or are null where refused); a live instance.
                 unsafe { (fmu.api.set_continuous_states)(raw, nan.as_ptr(), nx) },
                 ERROR
             );
@@ -391,6 +396,7 @@ fn fmi2_bad_vectors_are_refused_with_a_message_and_change_nothing() {
             let mut after = vec![0.0; nx];
             // SAFETY: `after` holds `nx` values.
             assert_eq!(
+                // SAFETY: the buffers hold the lengths passed (or are null where refused); a live instance.
                 unsafe { (fmu.api.get_continuous_states)(raw, after.as_mut_ptr(), nx) },
                 OK
             );
@@ -400,6 +406,7 @@ fn fmi2_bad_vectors_are_refused_with_a_message_and_change_nothing() {
         // The instance is still usable: an integrator step and an event.
         // SAFETY: `x` holds `nx` values.
         assert_eq!(
+            // SAFETY: the buffers hold the lengths passed (or are null where refused); a live instance.
             unsafe { (fmu.api.set_continuous_states)(raw, x.as_ptr(), nx) },
             OK
         );
@@ -519,6 +526,7 @@ fn instance3_in(fmu: &Fmu3, state: S) -> Option<Instance3<'_>> {
     assert_eq!(inst.update_discrete_states(), OK3);
     // SAFETY: a live instance.
     assert_eq!(
+        // SAFETY: the buffers hold the lengths passed (or are null where refused); a live instance.
         unsafe { (fmu.api.enter_continuous_time_mode)(inst.raw()) },
         OK3
     );
@@ -703,6 +711,7 @@ fn fmi3_bad_vectors_are_refused_with_a_message_and_change_nothing() {
         let mut x = vec![0.0; nx];
         // SAFETY: `x` holds `nx` values.
         assert_eq!(
+            // SAFETY: the buffers hold the lengths passed (or are null where refused); a live instance.
             unsafe { (api.get_continuous_states)(raw, x.as_mut_ptr(), nx) },
             OK3
         );
@@ -756,12 +765,14 @@ fn fmi3_bad_vectors_are_refused_with_a_message_and_change_nothing() {
             nan[nx - 1] = f64::NAN;
             // SAFETY: `nan` holds `nx` values.
             assert_eq!(
+                // SAFETY: the buffers hold the lengths passed (or are null where refused); a live instance.
                 unsafe { (api.set_continuous_states)(raw, nan.as_ptr(), nx) },
                 ERROR3
             );
             let mut after = vec![0.0; nx];
             // SAFETY: `after` holds `nx` values.
             assert_eq!(
+                // SAFETY: the buffers hold the lengths passed (or are null where refused); a live instance.
                 unsafe { (api.get_continuous_states)(raw, after.as_mut_ptr(), nx) },
                 OK3
             );
