@@ -150,6 +150,64 @@ fn a_panic_in_do_step_is_fatal_for_its_instance_only() {
 }
 
 #[test]
+fn a_panic_in_a_model_exchange_evaluation_is_fatal_for_its_instance_only() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let fmu = panicking_fmu(dir.path());
+    let me = |name| {
+        let inst = fmu.instantiate_me(name).unwrap_or_else(|m| panic!("{m:?}"));
+        assert_eq!(inst.setup(0.0, None), OK);
+        assert_eq!(inst.enter(), OK);
+        assert_eq!(inst.exit(), OK);
+        let mut info = sys::fmi2EventInfo {
+            newDiscreteStatesNeeded: 0,
+            terminateSimulation: 0,
+            nominalsOfContinuousStatesChanged: 0,
+            valuesOfContinuousStatesChanged: 0,
+            nextEventTimeDefined: 0,
+            nextEventTime: 0.0,
+        };
+        // SAFETY: a live instance and a writable event info.
+        assert_eq!(
+            unsafe { (fmu.api.new_discrete_states)(inst.raw(), &mut info) },
+            OK
+        );
+        // SAFETY: a live instance.
+        assert_eq!(
+            unsafe { (fmu.api.enter_continuous_time_mode)(inst.raw()) },
+            OK
+        );
+        inst
+    };
+    let (inst, bystander) = (me("victim"), me("bystander"));
+    let mut dx = [0.0];
+    for i in [&inst, &bystander] {
+        assert_eq!(i.set_real(U, 2.0), OK);
+        // SAFETY: one writable derivative.
+        assert_eq!(
+            unsafe { (fmu.api.get_derivatives)(i.raw(), dx.as_mut_ptr(), 1) },
+            OK
+        );
+        assert_eq!(dx, [2.0]);
+    }
+    assert_eq!(inst.set_real(U, PANIC_INPUT), OK);
+    // SAFETY: one writable derivative.
+    let status = unsafe { (fmu.api.get_derivatives)(inst.raw(), dx.as_mut_ptr(), 1) };
+    assert_eq!(status, FATAL, "got {}", status_name(status));
+    inst.logged(FATAL, &["fmi2GetDerivatives", PANIC_TEXT])
+        .unwrap();
+    // SAFETY: a live (fatal) instance.
+    assert_eq!(unsafe { (fmu.api.set_time)(inst.raw(), 0.1) }, ERROR);
+    // SAFETY: one writable derivative.
+    assert_eq!(
+        unsafe { (fmu.api.get_derivatives)(bystander.raw(), dx.as_mut_ptr(), 1) },
+        OK
+    );
+    assert_eq!(dx, [2.0], "the other instance is untouched");
+    inst.free();
+    bystander.free();
+}
+
+#[test]
 fn a_panic_in_another_thread_is_contained_too() {
     // Masters step FMUs on worker threads; the unwind must stop at the boundary there as well.
     let dir = tempfile::tempdir().expect("temp dir");

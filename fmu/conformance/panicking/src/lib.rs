@@ -3,7 +3,8 @@
 //! the panic unwinds out of the model into the layer's guard inside `fmi2DoStep`.
 //!
 //! The model integrates its input, `x(t + h) = x(t) + h u`, and panics in `fmi2DoStep` when the
-//! input equals the parameter `panic_at`.
+//! input equals the parameter `panic_at`. As a Model Exchange FMU (`x' = u`) it panics where it
+//! evaluates its derivative on that input.
 
 #![forbid(unsafe_code)]
 
@@ -18,6 +19,8 @@ pub const U: u32 = 0;
 pub const X: u32 = 1;
 /// Value reference of the parameter `panic_at`.
 pub const PANIC_AT: u32 = 2;
+/// Value reference of the derivative `der_x` (Model Exchange).
+pub const DER_X: u32 = 3;
 /// Start value of `panic_at`: the input that makes the model panic.
 pub const PANIC_INPUT: f64 = 13.0;
 /// Text carried by the panic, so that the test can find it in the log.
@@ -37,6 +40,10 @@ static VARIABLES: &[Variable] = &[
         "Input value that makes fmi2DoStep panic",
     )
     .parameter(Start::Real(PANIC_INPUT)),
+    Variable::real(DER_X, "der_x", "dx/dt = u")
+        .local()
+        .derivative(X)
+        .depends_on(&[U]),
 ];
 
 static INFO: ModelInfo = ModelInfo {
@@ -47,7 +54,7 @@ static INFO: ModelInfo = ModelInfo {
     variables: VARIABLES,
     extra_units: &[],
     default_experiment: (0.0, 1.0, 0.01),
-    model_exchange: false,
+    model_exchange: true,
 };
 
 /// The model description of this FMU, for packing it in a test.
@@ -70,6 +77,7 @@ impl Model for Panicking {
 
     fn init_outputs(&mut self, values: &mut Values, _time: f64) -> Result<(), ModelError> {
         values.set_real(X, self.x);
+        values.set_real(DER_X, values.real(U));
         Ok(())
     }
 
@@ -97,6 +105,19 @@ impl Model for Panicking {
 
     fn restore(&mut self, _values: &Values, input: &mut StateReader<'_>) -> Result<(), StateError> {
         self.x = input.f64("x")?;
+        Ok(())
+    }
+
+    fn enter_model_exchange(&mut self, _values: &mut Values, _log: &Log) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    fn evaluate(&mut self, values: &mut Values, _time: f64) -> Result<(), ModelError> {
+        let u = values.real(U);
+        if u == values.real(PANIC_AT) {
+            panic!("{PANIC_TEXT}: u = {u}");
+        }
+        values.set_real(DER_X, u);
         Ok(())
     }
 }
