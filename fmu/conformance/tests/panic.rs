@@ -168,11 +168,13 @@ fn a_panic_in_a_model_exchange_evaluation_is_fatal_for_its_instance_only() {
         };
         // SAFETY: a live instance and a writable event info.
         assert_eq!(
+            // SAFETY: a live instance; the buffers hold the lengths passed.
             unsafe { (fmu.api.new_discrete_states)(inst.raw(), &mut info) },
             OK
         );
         // SAFETY: a live instance.
         assert_eq!(
+            // SAFETY: a live instance; the buffers hold the lengths passed.
             unsafe { (fmu.api.enter_continuous_time_mode)(inst.raw()) },
             OK
         );
@@ -184,6 +186,7 @@ fn a_panic_in_a_model_exchange_evaluation_is_fatal_for_its_instance_only() {
         assert_eq!(i.set_real(U, 2.0), OK);
         // SAFETY: one writable derivative.
         assert_eq!(
+            // SAFETY: a live instance; the buffers hold the lengths passed.
             unsafe { (fmu.api.get_derivatives)(i.raw(), dx.as_mut_ptr(), 1) },
             OK
         );
@@ -199,6 +202,7 @@ fn a_panic_in_a_model_exchange_evaluation_is_fatal_for_its_instance_only() {
     assert_eq!(unsafe { (fmu.api.set_time)(inst.raw(), 0.1) }, ERROR);
     // SAFETY: one writable derivative.
     assert_eq!(
+        // SAFETY: a live instance; the buffers hold the lengths passed.
         unsafe { (fmu.api.get_derivatives)(bystander.raw(), dx.as_mut_ptr(), 1) },
         OK
     );
