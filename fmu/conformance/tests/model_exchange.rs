@@ -788,3 +788,46 @@ fn fmi3_bad_vectors_are_refused_with_a_message_and_change_nothing() {
     }
     eprintln!("FMI 3.0 Model Exchange bad arguments: {cases} cases");
 }
+
+#[test]
+fn fmi2_fmu_states_round_trip_in_model_exchange_and_a_co_simulation_state_is_refused() {
+    for fmu in exchange_fmus().iter().filter(|f| f.description.states > 0) {
+        let inst = instance_in(fmu, ContinuousTimeMode).unwrap();
+        let (raw, nx) = (inst.raw(), fmu.description.states);
+        let mut x = vec![0.0; nx];
+        // SAFETY: `x` holds `nx` values.
+        assert_eq!(
+            unsafe { (fmu.api.get_continuous_states)(raw, x.as_mut_ptr(), nx) },
+            OK
+        );
+        let saved = inst.get_state().unwrap();
+        let blob = inst.serialize(&saved).unwrap();
+        let moved: Vec<f64> = x.iter().map(|v| v + 1e-3).collect();
+        // SAFETY: `moved` holds `nx` values.
+        assert_eq!(
+            unsafe { (fmu.api.set_continuous_states)(raw, moved.as_ptr(), nx) },
+            OK
+        );
+        let restored = inst.deserialize(&blob).unwrap();
+        assert_eq!(inst.set_state(&restored), OK);
+        let mut back = vec![0.0; nx];
+        // SAFETY: `back` holds `nx` values; the restored state is in Continuous-Time Mode.
+        assert_eq!(
+            unsafe { (fmu.api.get_continuous_states)(raw, back.as_mut_ptr(), nx) },
+            OK
+        );
+        assert!(
+            back.iter().zip(&x).all(|(a, b)| a.to_bits() == b.to_bits()),
+            "{}: the states after a round trip",
+            fmu.id()
+        );
+        // A state of a co-simulation instance is not one of a Model Exchange instance.
+        let cs = fmu.initialized("cs");
+        let cs_state = cs.get_state().unwrap();
+        let cs_blob = cs.serialize(&cs_state).unwrap();
+        let foreign = inst.deserialize(&cs_blob).unwrap();
+        assert_eq!(inst.set_state(&foreign), ERROR);
+        inst.logged(ERROR, &["fmi2SetFMUstate", "co-simulation"])
+            .unwrap();
+    }
+}
