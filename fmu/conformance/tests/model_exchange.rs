@@ -797,6 +797,7 @@ fn fmi2_fmu_states_round_trip_in_model_exchange_and_a_co_simulation_state_is_ref
         let mut x = vec![0.0; nx];
         // SAFETY: `x` holds `nx` values.
         assert_eq!(
+            // SAFETY: the buffer holds the length passed; a live instance.
             unsafe { (fmu.api.get_continuous_states)(raw, x.as_mut_ptr(), nx) },
             OK
         );
@@ -805,6 +806,7 @@ fn fmi2_fmu_states_round_trip_in_model_exchange_and_a_co_simulation_state_is_ref
         let moved: Vec<f64> = x.iter().map(|v| v + 1e-3).collect();
         // SAFETY: `moved` holds `nx` values.
         assert_eq!(
+            // SAFETY: the buffer holds the length passed; a live instance.
             unsafe { (fmu.api.set_continuous_states)(raw, moved.as_ptr(), nx) },
             OK
         );
@@ -813,6 +815,7 @@ fn fmi2_fmu_states_round_trip_in_model_exchange_and_a_co_simulation_state_is_ref
         let mut back = vec![0.0; nx];
         // SAFETY: `back` holds `nx` values; the restored state is in Continuous-Time Mode.
         assert_eq!(
+            // SAFETY: the buffer holds the length passed; a live instance.
             unsafe { (fmu.api.get_continuous_states)(raw, back.as_mut_ptr(), nx) },
             OK
         );
