@@ -696,6 +696,58 @@ fn a_panic_in_do_step_is_fatal_for_its_instance_only() {
     victim.free();
 }
 
+#[test]
+fn a_panic_in_a_model_exchange_evaluation_is_fatal_for_its_instance_only() {
+    let so = target_dir().join("release/libpanicking_fmu.so");
+    assert!(
+        so.is_file(),
+        "{} is missing: run `cargo build --release --workspace` first",
+        so.display()
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let xml =
+        fmi2_export::model_description3(<panicking_fmu::Panicking as fmi2_export::Model>::INFO);
+    let fmu =
+        Fmu3::load(&pack_fmu3(&so, &xml, dir.path()).unwrap()).unwrap_or_else(|e| panic!("{e}"));
+    let me = |name| {
+        let inst = fmu.instantiate_me(name).unwrap_or_else(|m| panic!("{m:?}"));
+        assert_eq!(inst.enter(0.0, None), OK3);
+        assert_eq!(inst.exit(), OK3);
+        assert_eq!(inst.update_discrete_states(), OK3);
+        // SAFETY: a live instance.
+        let s = unsafe { (fmu.api.enter_continuous_time_mode)(inst.raw()) };
+        assert_eq!(s, OK3);
+        inst
+    };
+    let (victim, bystander) = (me("victim"), me("bystander"));
+    let mut dx = [0.0];
+    assert_eq!(
+        victim.set_reals(&[panicking_fmu::U], &[panicking_fmu::PANIC_INPUT]),
+        OK3
+    );
+    // SAFETY: one writable derivative.
+    let s = unsafe { (fmu.api.get_continuous_state_derivatives)(victim.raw(), dx.as_mut_ptr(), 1) };
+    assert_eq!(s, FATAL3);
+    victim
+        .logged(
+            FATAL3,
+            &[
+                "fmi3GetContinuousStateDerivatives",
+                panicking_fmu::PANIC_TEXT,
+            ],
+        )
+        .unwrap();
+    // SAFETY: a live (fatal) instance.
+    let s = unsafe { (fmu.api.set_time)(victim.raw(), 0.1) };
+    assert_eq!(s, ERROR3, "fmi3SetTime after fmi3Fatal");
+    assert_eq!(bystander.set_reals(&[panicking_fmu::U], &[1.0]), OK3);
+    // SAFETY: one writable derivative.
+    let s =
+        unsafe { (fmu.api.get_continuous_state_derivatives)(bystander.raw(), dx.as_mut_ptr(), 1) };
+    assert_eq!((s, dx), (OK3, [1.0]), "the other instance is untouched");
+    victim.free();
+}
+
 /// The closed loop of `fmu_conformance::Loop` through FMI 3.0: the controller exchanges in Event
 /// Mode (its command depends on the inputs set at the same point).
 fn fmi3_loop(
