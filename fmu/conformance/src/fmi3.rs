@@ -159,6 +159,12 @@ pub struct Description3 {
     pub default_experiment: (f64, Option<f64>, Option<f64>),
     /// The variables, in document order.
     pub variables: Vec<Variable3>,
+    /// A `<ModelExchange>` element is there.
+    pub model_exchange: bool,
+    /// `ModelStructure/ContinuousStateDerivative` elements: the number of continuous states.
+    pub states: usize,
+    /// `ModelStructure/EventIndicator` elements: the number of event indicators.
+    pub event_indicators: usize,
 }
 
 impl Description3 {
@@ -173,6 +179,11 @@ impl Description3 {
         let number =
             |n: roxmltree::Node, a: &str| n.attribute(a).and_then(|v| v.parse::<f64>().ok());
         let cs = child("CoSimulation").ok_or("no CoSimulation")?;
+        let count = |name: &str| {
+            child("ModelStructure").map_or(0, |ms| {
+                ms.children().filter(|n| n.has_tag_name(name)).count()
+            })
+        };
         let experiment = child("DefaultExperiment");
         let variables = child("ModelVariables")
             .ok_or("no ModelVariables")?
@@ -213,6 +224,9 @@ impl Description3 {
                 experiment.and_then(|e| number(e, "stepSize")),
             ),
             variables,
+            model_exchange: child("ModelExchange").is_some(),
+            states: count("ContinuousStateDerivative"),
+            event_indicators: count("EventIndicator"),
         })
     }
 
@@ -402,6 +416,34 @@ impl Fmu3 {
     /// The instantiation token of the model description.
     pub fn token(&self) -> &CStr {
         &self.token
+    }
+
+    /// `fmi3InstantiateModelExchange` with valid arguments; on failure, the messages logged.
+    pub fn instantiate_me(&self, name: &str) -> Result<Instance3<'_>, Vec<Message3>> {
+        let name = CString::new(name).expect("an instance name without NUL");
+        let capture = Box::<Capture3>::default();
+        // SAFETY: valid NUL-terminated strings; the capture is boxed and owned by the returned
+        // instance, so it outlives it.
+        let c = unsafe {
+            (self.api.instantiate_model_exchange)(
+                name.as_ptr(),
+                self.token.as_ptr(),
+                self.resources.as_ptr(),
+                false,
+                false,
+                capture.environment(),
+                Some(log_message),
+            )
+        };
+        if c.is_null() {
+            return Err(capture.take());
+        }
+        Ok(Instance3 {
+            fmu: self,
+            c,
+            capture,
+            freed: false,
+        })
     }
 
     /// `fmi3InstantiateCoSimulation` with valid arguments; on failure, the messages logged.
