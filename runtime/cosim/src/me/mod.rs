@@ -13,8 +13,11 @@
 //! sign change of an event indicator is located inside the step on the interpolant, without
 //! recomputing the step). With default features it pulls in no linear algebra crate. `diffsol`
 //! (BDF and SDIRK with root finding) needs the right-hand side as a closure that cannot fail and
-//! brings `nalgebra` or `faer`; `ode_solvers` has DOPRI5 but no step-by-step API. The plants here
-//! are not stiff at the tolerances used, so an explicit method is the right tool.
+//! brings `nalgebra` or `faer`; `ode_solvers` has DOPRI5 but only a whole-interval `integrate`
+//! with a stop callback, on `nalgebra` vectors. The plants here are not stiff at the tolerances
+//! used, so an explicit method is the right tool. States are fixed-size arrays up to four states
+//! (a `Vec` beyond), and the solver is built once per component, so steps and events allocate
+//! nothing.
 //!
 //! # One communication step (FMI 2.0, section 3.2.3)
 //!
