@@ -261,7 +261,7 @@ fn calls() -> Vec<(&'static str, &'static [S], Call)> {
             // SAFETY: a live instance.
             unsafe { (i.fmu.api.set_time)(i.raw(), 0.0) }
         }),
-        ("fmi3GetNumberOfContinuousStates", &[], |i, _, _| {
+        ("fmi3GetNumberOfContinuousStates", ALL, |i, _, _| {
             let mut n = 0usize;
             // SAFETY: a writable count.
             unsafe { (i.fmu.api.get_number_of_continuous_states)(i.raw(), &mut n) }
@@ -505,7 +505,7 @@ fn bad_arguments_are_refused_with_a_message_and_change_nothing() {
             "{}: refused calls left the instance usable",
             fmu.id()
         );
-        // Instantiation: a wrong token, Model Exchange and Scheduled Execution are refused.
+        // Instantiation: a wrong token is refused, and Model Exchange by a co-simulation FMU.
         let mut wrong = fmu.token().to_bytes().to_vec();
         wrong[1] ^= 1;
         let wrong = std::ffi::CString::new(wrong).unwrap();
@@ -538,7 +538,15 @@ fn bad_arguments_are_refused_with_a_message_and_change_nothing() {
                 ),
             )
         };
-        assert!(bad.is_null() && me.is_null(), "{}", fmu.id());
+        assert!(bad.is_null(), "{}", fmu.id());
+        // A co-simulation-only FMU refuses Model Exchange; the suite of Model Exchange checks
+        // the others.
+        let exchange = fmu.description.model_exchange;
+        assert_eq!(me.is_null(), !exchange, "{}", fmu.id());
+        if !me.is_null() {
+            // SAFETY: a live instance made just above, freed once.
+            unsafe { (api.free_instance)(me) };
+        }
         let messages = capture.take();
         assert!(
             messages
@@ -547,9 +555,10 @@ fn bad_arguments_are_refused_with_a_message_and_change_nothing() {
             "{messages:?}"
         );
         assert!(
-            messages
-                .iter()
-                .any(|(_, _, t)| t.contains("co-simulation FMU only")),
+            exchange
+                || messages
+                    .iter()
+                    .any(|(_, _, t)| t.contains("co-simulation FMU only")),
             "{messages:?}"
         );
         cases += 2;
@@ -684,6 +693,58 @@ fn a_panic_in_do_step_is_fatal_for_its_instance_only() {
         Ok(0.01),
         "the other instance is untouched"
     );
+    victim.free();
+}
+
+#[test]
+fn a_panic_in_a_model_exchange_evaluation_is_fatal_for_its_instance_only() {
+    let so = target_dir().join("release/libpanicking_fmu.so");
+    assert!(
+        so.is_file(),
+        "{} is missing: run `cargo build --release --workspace` first",
+        so.display()
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let xml =
+        fmi2_export::model_description3(<panicking_fmu::Panicking as fmi2_export::Model>::INFO);
+    let fmu =
+        Fmu3::load(&pack_fmu3(&so, &xml, dir.path()).unwrap()).unwrap_or_else(|e| panic!("{e}"));
+    let me = |name| {
+        let inst = fmu.instantiate_me(name).unwrap_or_else(|m| panic!("{m:?}"));
+        assert_eq!(inst.enter(0.0, None), OK3);
+        assert_eq!(inst.exit(), OK3);
+        assert_eq!(inst.update_discrete_states(), OK3);
+        // SAFETY: a live instance.
+        let s = unsafe { (fmu.api.enter_continuous_time_mode)(inst.raw()) };
+        assert_eq!(s, OK3);
+        inst
+    };
+    let (victim, bystander) = (me("victim"), me("bystander"));
+    let mut dx = [0.0];
+    assert_eq!(
+        victim.set_reals(&[panicking_fmu::U], &[panicking_fmu::PANIC_INPUT]),
+        OK3
+    );
+    // SAFETY: one writable derivative.
+    let s = unsafe { (fmu.api.get_continuous_state_derivatives)(victim.raw(), dx.as_mut_ptr(), 1) };
+    assert_eq!(s, FATAL3);
+    victim
+        .logged(
+            FATAL3,
+            &[
+                "fmi3GetContinuousStateDerivatives",
+                panicking_fmu::PANIC_TEXT,
+            ],
+        )
+        .unwrap();
+    // SAFETY: a live (fatal) instance.
+    let s = unsafe { (fmu.api.set_time)(victim.raw(), 0.1) };
+    assert_eq!(s, ERROR3, "fmi3SetTime after fmi3Fatal");
+    assert_eq!(bystander.set_reals(&[panicking_fmu::U], &[1.0]), OK3);
+    // SAFETY: one writable derivative.
+    let s =
+        unsafe { (fmu.api.get_continuous_state_derivatives)(bystander.raw(), dx.as_mut_ptr(), 1) };
+    assert_eq!((s, dx), (OK3, [1.0]), "the other instance is untouched");
     victim.free();
 }
 

@@ -52,6 +52,9 @@ static INFO: ModelInfo = ModelInfo {
     variables: &VARIABLES,
     extra_units: &[],
     default_experiment: (0.0, 20.0, 1e-4),
+    // A sampled device (delay line, noise draws, a filter discretised over the step): no
+    // continuous states for a solver to integrate.
+    model_exchange: false,
 };
 
 /// The sensor parameters: the bound ones and the two integers (the layer keeps them in range).

@@ -85,4 +85,9 @@ pub trait Component: std::fmt::Debug {
     fn terminate(&mut self) -> Called;
     /// Back to the state after instantiation, for another run.
     fn reset(&mut self) -> Called;
+    /// What the integration counted since the last reset, for a component integrated by this
+    /// library (Model Exchange, [`crate::me`]); `None` for the others.
+    fn counts(&self) -> Option<crate::me::Counts> {
+        None
+    }
 }

@@ -18,6 +18,14 @@ pub fn shown(path: &Path) -> String {
         .collect()
 }
 
+/// The name of `interface` in messages.
+pub fn interface_name(interface: crate::instance::Interface) -> &'static str {
+    match interface {
+        crate::instance::Interface::CoSimulation => "co-simulation (<CoSimulation>)",
+        crate::instance::Interface::ModelExchange => "Model Exchange (<ModelExchange>)",
+    }
+}
+
 /// Why an `.fmu` (archive or unpacked folder) cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum FmuProblem {
@@ -43,9 +51,15 @@ pub enum FmuProblem {
          FMI 3.0 allows no get after a set at one communication point"
     )]
     FeedthroughWithoutEventMode,
-    /// The model description has no `<CoSimulation>` element.
-    #[error("the FMU has no co-simulation interface (no <CoSimulation> element)")]
+    /// The model description has no interface this library imports: no `<CoSimulation>`, and
+    /// for FMI 2.0 no `<ModelExchange>` either.
+    #[error(
+        "the FMU has no co-simulation interface (no <CoSimulation> element) and no FMI 2.0 Model Exchange interface"
+    )]
     NoCoSimulation,
+    /// An interface the FMU does not declare was asked for.
+    #[error("the FMU has no {} interface", interface_name(*.0))]
+    NoInterface(crate::instance::Interface),
     /// No binary for the platform this runtime runs on.
     #[error(
         "no binary for this platform: expected binaries/{platform}/{file}, the FMU has {available}"
@@ -193,6 +207,14 @@ pub enum ScenarioProblem {
     /// Two instances of an FMU that allows one per process.
     #[error("{0} declares canBeInstantiatedOnlyOncePerProcess: it cannot serve two components")]
     OncePerProcess(String),
+    /// An interface or integration setting that does not fit the component's FMU.
+    #[error("component '{component}': {reason}")]
+    Interface {
+        /// The component's name.
+        component: String,
+        /// What does not fit.
+        reason: String,
+    },
     /// Components whose outputs depend on each other's inputs in a cycle.
     #[error("algebraic loop through direct feedthrough: {0}")]
     AlgebraicLoop(String),

@@ -122,7 +122,35 @@ fn status_name(raw: binding::fmi2Status) -> &'static str {
     }
 }
 
-/// One FMI 2.0 co-simulation instance; `fmi2FreeInstance` runs on drop.
+/// Which interface of an FMI 2.0 FMU an [`Instance`] was instantiated for (`fmi2Type`); in a
+/// scenario `interface = "cs"` or `"me"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+pub enum Interface {
+    /// `fmi2CoSimulation`: the FMU integrates itself in `fmi2DoStep`.
+    #[serde(rename = "cs")]
+    CoSimulation,
+    /// `fmi2ModelExchange`: the importer integrates the FMU's states ([`crate::me`]).
+    #[serde(rename = "me")]
+    ModelExchange,
+}
+
+/// What `fmi2NewDiscreteStates` reports (`fmi2EventInfo`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EventInfo {
+    /// `newDiscreteStatesNeeded`: call `fmi2NewDiscreteStates` again.
+    pub new_discrete_states_needed: bool,
+    /// `terminateSimulation`.
+    pub terminate_simulation: bool,
+    /// `nominalsOfContinuousStatesChanged`.
+    pub nominals_changed: bool,
+    /// `valuesOfContinuousStatesChanged`.
+    pub values_changed: bool,
+    /// `nextEventTime` when `nextEventTimeDefined`.
+    pub next_event_time: Option<f64>,
+}
+
+/// One FMI 2.0 instance (co-simulation, or Model Exchange under [`crate::me`]);
+/// `fmi2FreeInstance` runs on drop.
 pub struct Instance {
     name: String,
     binding: Fmi2Binding,
@@ -152,10 +180,12 @@ pub(crate) enum InstantiateFailure {
 }
 
 impl Instance {
-    /// Calls `fmi2Instantiate` for co-simulation through `binding`, whose library exports every
-    /// function this type calls (the loader checks that before it hands a binding out).
+    /// Calls `fmi2Instantiate` for `interface` through `binding`, whose library exports every
+    /// function of that interface this type calls (the loader checks that before it hands a
+    /// binding out).
     pub(crate) fn new(
         binding: Fmi2Binding,
+        interface: Interface,
         name: &str,
         guid: &str,
         resource_location: &str,
@@ -176,7 +206,10 @@ impl Instance {
         let component = unsafe {
             binding.fmi2Instantiate(
                 c_name.as_ptr(),
-                binding::fmi2Type_fmi2CoSimulation,
+                match interface {
+                    Interface::CoSimulation => binding::fmi2Type_fmi2CoSimulation,
+                    Interface::ModelExchange => binding::fmi2Type_fmi2ModelExchange,
+                },
                 c_guid.as_ptr(),
                 c_resources.as_ptr(),
                 &*callbacks,
@@ -193,6 +226,117 @@ impl Instance {
             component,
             booleans: Vec::new(),
             _callbacks: callbacks,
+        })
+    }
+}
+
+/// The Model Exchange functions (FMI 2.0, section 3.2), for an instance made with
+/// [`Interface::ModelExchange`]: the loader hands such a binding out only when it exports all of
+/// them. Slices are passed with their lengths, which [`crate::me`] makes the FMU's counts.
+impl Instance {
+    /// `fmi2EnterEventMode`.
+    pub fn enter_event_mode(&mut self) -> Called {
+        // SAFETY: `component` is a live instance of this binding.
+        status("fmi2EnterEventMode", unsafe {
+            self.binding.fmi2EnterEventMode(self.component)
+        })
+    }
+
+    /// `fmi2NewDiscreteStates`; fills `info`.
+    pub fn new_discrete_states(&mut self, info: &mut EventInfo) -> Called {
+        let mut raw = binding::fmi2EventInfo::default();
+        // SAFETY: `raw` is a valid fmi2EventInfo for the FMU to write; `component` is live.
+        let result = status("fmi2NewDiscreteStates", unsafe {
+            self.binding.fmi2NewDiscreteStates(self.component, &mut raw)
+        });
+        let yes = |b: binding::fmi2Boolean| b != binding::fmi2False as binding::fmi2Boolean;
+        *info = EventInfo {
+            new_discrete_states_needed: yes(raw.newDiscreteStatesNeeded),
+            terminate_simulation: yes(raw.terminateSimulation),
+            nominals_changed: yes(raw.nominalsOfContinuousStatesChanged),
+            values_changed: yes(raw.valuesOfContinuousStatesChanged),
+            next_event_time: yes(raw.nextEventTimeDefined).then_some(raw.nextEventTime),
+        };
+        result
+    }
+
+    /// `fmi2EnterContinuousTimeMode`.
+    pub fn enter_continuous_time_mode(&mut self) -> Called {
+        // SAFETY: `component` is a live instance of this binding.
+        status("fmi2EnterContinuousTimeMode", unsafe {
+            self.binding.fmi2EnterContinuousTimeMode(self.component)
+        })
+    }
+
+    /// `fmi2CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint = true)`: whether the FMU
+    /// asks for Event Mode (a step event) and whether it asks to terminate.
+    pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), Failed> {
+        let (mut enter, mut terminate) = (0, 0);
+        // SAFETY: both out-pointers point at live fmi2Booleans; `component` is live.
+        status("fmi2CompletedIntegratorStep", unsafe {
+            self.binding.fmi2CompletedIntegratorStep(
+                self.component,
+                binding::fmi2True as binding::fmi2Boolean,
+                &mut enter,
+                &mut terminate,
+            )
+        })?;
+        Ok((enter != 0, terminate != 0))
+    }
+
+    /// `fmi2SetTime`.
+    pub fn set_time(&mut self, time: f64) -> Called {
+        // SAFETY: `component` is a live instance of this binding.
+        status("fmi2SetTime", unsafe {
+            self.binding.fmi2SetTime(self.component, time)
+        })
+    }
+
+    /// `fmi2SetContinuousStates` with `x.len()` states.
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Called {
+        // SAFETY: `x` holds `x.len()` elements; `component` is live.
+        status("fmi2SetContinuousStates", unsafe {
+            self.binding
+                .fmi2SetContinuousStates(self.component, x.as_ptr(), x.len())
+        })
+    }
+
+    /// `fmi2GetContinuousStates` into `x` (`x.len()` states).
+    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Called {
+        // SAFETY: `x` holds `x.len()` writable elements; `component` is live.
+        status("fmi2GetContinuousStates", unsafe {
+            self.binding
+                .fmi2GetContinuousStates(self.component, x.as_mut_ptr(), x.len())
+        })
+    }
+
+    /// `fmi2GetDerivatives` into `dx` (`dx.len()` states).
+    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Called {
+        // SAFETY: `dx` holds `dx.len()` writable elements; `component` is live.
+        status("fmi2GetDerivatives", unsafe {
+            self.binding
+                .fmi2GetDerivatives(self.component, dx.as_mut_ptr(), dx.len())
+        })
+    }
+
+    /// `fmi2GetEventIndicators` into `z` (`z.len()` indicators).
+    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Called {
+        // SAFETY: `z` holds `z.len()` writable elements; `component` is live.
+        status("fmi2GetEventIndicators", unsafe {
+            self.binding
+                .fmi2GetEventIndicators(self.component, z.as_mut_ptr(), z.len())
+        })
+    }
+
+    /// `fmi2GetNominalsOfContinuousStates` into `nominals`.
+    pub fn get_nominals(&mut self, nominals: &mut [f64]) -> Called {
+        // SAFETY: `nominals` holds `nominals.len()` writable elements; `component` is live.
+        status("fmi2GetNominalsOfContinuousStates", unsafe {
+            self.binding.fmi2GetNominalsOfContinuousStates(
+                self.component,
+                nominals.as_mut_ptr(),
+                nominals.len(),
+            )
         })
     }
 }

@@ -26,7 +26,7 @@ use fmi::traits::FmiImport;
 
 use crate::component::Component;
 use crate::error::{Error, FmuProblem};
-use crate::instance::{Instance, InstantiateFailure};
+use crate::instance::{Instance, InstantiateFailure, Interface};
 use crate::instance3::Instance3;
 
 /// Type of a scalar variable.
@@ -111,10 +111,14 @@ pub enum ModelDescription<'a> {
 
 /// The importer of an FMU and its library, held open for the lifetime of the FMU: one handle
 /// per FMU.
+// One per loaded FMU, so the size of the larger variant costs nothing.
+#[allow(clippy::large_enum_variant)]
 enum Import {
     Fmi2 {
         import: Box<Fmi2Import>,
         _library: Box<fmi::fmi2::binding::Fmi2Binding>,
+        /// The Model Exchange library when its identifier differs from co-simulation's.
+        _me_library: Option<Box<fmi::fmi2::binding::Fmi2Binding>>,
     },
     /// FMI 3.0 without the `fmi` crate's importer, whose schema refuses valid model
     /// descriptions (a `unit` on a `<Float64>`): the folder, the model description as
@@ -151,6 +155,8 @@ pub struct Fmu {
     path: PathBuf,
     import: Import,
     identifier: String,
+    /// The Model Exchange model identifier (FMI 2.0), when the FMU declares that interface.
+    me_identifier: Option<String>,
     variables: Vec<Variable>,
     units: Vec<UnitDefinition>,
     feedthrough: bool,
@@ -207,16 +213,26 @@ impl Fmu {
         let version = check_root(&doc).map_err(fail)?;
         let bad_xml =
             |e: fmi::Error| fail(FmuProblem::BadModelDescription(one_line(&e.to_string())));
+        let mut me_identifier = None;
         let (import, identifier, variables, feedthrough, platforms) = match version {
             FmiVersion::Fmi2 => {
                 let import = <Fmi2Import as FmiImport>::new(dir, &xml).map_err(bad_xml)?;
                 let md = import.model_description();
-                let identifier = c_identifier(
-                    md.co_simulation
-                        .as_ref()
-                        .map(|cs| cs.model_identifier.clone()),
-                )
-                .map_err(fail)?;
+                let cs_identifier = md
+                    .co_simulation
+                    .as_ref()
+                    .map(|cs| c_identifier(Some(cs.model_identifier.clone())))
+                    .transpose()
+                    .map_err(fail)?;
+                me_identifier = md
+                    .model_exchange
+                    .as_ref()
+                    .map(|me| c_identifier(Some(me.model_identifier.clone())))
+                    .transpose()
+                    .map_err(fail)?;
+                // check_root made sure there is one of the two.
+                let identifier =
+                    c_identifier(cs_identifier.clone().or(me_identifier.clone())).map_err(fail)?;
                 let platforms = list_platforms(import.archive_path());
                 let platform = platform_folder().unwrap_or("unknown");
                 let (binding, _) = open_library(
@@ -227,8 +243,28 @@ impl Fmu {
                     |_| import.binding(&identifier).map_err(|e| e.to_string()),
                 )
                 .map_err(fail)?;
-                if let Some(missing) = missing_function(&binding) {
+                let me_binding = match &me_identifier {
+                    Some(me) if *me != identifier => {
+                        let (me_binding, _) =
+                            open_library(import.archive_path(), me, platform, &platforms, |_| {
+                                import.binding(me).map_err(|e| e.to_string())
+                            })
+                            .map_err(fail)?;
+                        Some(Box::new(me_binding))
+                    }
+                    _ => None,
+                };
+                if cs_identifier.is_some()
+                    && let Some(missing) = missing_function(&binding, Interface::CoSimulation)
+                {
                     return Err(fail(FmuProblem::MissingFunction(missing)));
+                }
+                if me_identifier.is_some() {
+                    let me = me_binding.as_deref().unwrap_or(&binding);
+                    if let Some(missing) = missing_function(me, Interface::ModelExchange) {
+                        return Err(fail(FmuProblem::MissingFunction(missing)));
+                    }
+                    check_states(md).map_err(fail)?;
                 }
                 let extra = XmlExtras::read(&doc);
                 let variables = md
@@ -243,6 +279,7 @@ impl Fmu {
                     Import::Fmi2 {
                         import: Box::new(import),
                         _library: Box::new(binding),
+                        _me_library: me_binding,
                     },
                     identifier,
                     variables,
@@ -290,6 +327,7 @@ impl Fmu {
             path: path.to_owned(),
             import,
             identifier,
+            me_identifier,
             variables,
             units: unit_definitions(&doc),
             feedthrough,
@@ -350,6 +388,116 @@ impl Fmu {
         .unwrap_or(false)
     }
 
+    /// Whether the model description declares `interface` (its functions are then exported:
+    /// the loader checked them). FMI 3.0 Model Exchange is not imported: false.
+    pub fn has_interface(&self, interface: Interface) -> bool {
+        match (interface, self.model_description()) {
+            (Interface::CoSimulation, ModelDescription::Fmi2(md)) => md.co_simulation.is_some(),
+            // check_root made sure an FMI 3.0 FMU has <CoSimulation>.
+            (Interface::CoSimulation, ModelDescription::Fmi3(_)) => true,
+            (Interface::ModelExchange, _) => self.me_identifier.is_some(),
+        }
+    }
+
+    /// The interface a component uses when its scenario does not say: co-simulation when the
+    /// FMU has it, else Model Exchange.
+    pub fn default_interface(&self) -> Interface {
+        if self.has_interface(Interface::CoSimulation) {
+            Interface::CoSimulation
+        } else {
+            Interface::ModelExchange
+        }
+    }
+
+    /// `canBeInstantiatedOnlyOncePerProcess` of the FMI 2.0 Model Exchange interface.
+    pub fn once_per_process_me(&self) -> bool {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => md
+                .model_exchange
+                .as_ref()
+                .and_then(|me| me.can_be_instantiated_only_once_per_process)
+                .unwrap_or(false),
+            ModelDescription::Fmi3(_) => false,
+        }
+    }
+
+    /// Number of continuous states (the `<Derivatives>` of the `<ModelStructure>`).
+    pub fn number_of_states(&self) -> usize {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => md.num_states(),
+            ModelDescription::Fmi3(_) => 0,
+        }
+    }
+
+    /// `numberOfEventIndicators` (0 when absent).
+    pub fn number_of_event_indicators(&self) -> usize {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => md.num_event_indicators(),
+            ModelDescription::Fmi3(_) => 0,
+        }
+    }
+
+    /// Whether Model Exchange declares `completedIntegratorStepNotNeeded`.
+    pub fn completed_integrator_step_not_needed(&self) -> bool {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => md
+                .model_exchange
+                .as_ref()
+                .and_then(|me| me.completed_integrator_step_not_needed)
+                .unwrap_or(false),
+            ModelDescription::Fmi3(_) => false,
+        }
+    }
+
+    /// The FMI 2.0 `DefaultExperiment` tolerance, if given.
+    pub fn default_tolerance(&self) -> Option<f64> {
+        match self.model_description() {
+            ModelDescription::Fmi2(md) => md.default_experiment.as_ref()?.tolerance,
+            ModelDescription::Fmi3(md) => md.default_experiment?[3],
+        }
+    }
+
+    /// Creates an FMI 2.0 Model Exchange instance with this library's callbacks, for
+    /// [`crate::me::MeComponent`]; an FMU without that interface is [`FmuProblem::NoInterface`].
+    pub fn instantiate_me(&self, name: &str, logging_on: bool) -> Result<Instance, Error> {
+        let no = || {
+            Error::fmu(
+                &self.path,
+                FmuProblem::NoInterface(Interface::ModelExchange),
+            )
+        };
+        let (Import::Fmi2 { import, .. }, Some(identifier)) = (&self.import, &self.me_identifier)
+        else {
+            return Err(no());
+        };
+        let fail = || {
+            let message = crate::logging::take_last_message(name)
+                .map(|m| format!(": {}", one_line(&m)))
+                .unwrap_or_default();
+            Error::fmu(
+                &self.path,
+                FmuProblem::Instantiate {
+                    call: "fmi2Instantiate",
+                    instance: name.replace('\0', ""),
+                    message,
+                },
+            )
+        };
+        let binding = import.binding(identifier).map_err(|_| fail())?;
+        let resources = import.canonical_resource_path_string();
+        Instance::new(
+            binding,
+            Interface::ModelExchange,
+            name,
+            self.instantiation_token(),
+            &resources,
+            logging_on,
+        )
+        .map_err(|e| match e {
+            InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
+        })
+    }
+
     /// `hasEventMode` of an FMI 3.0 co-simulation interface (FMI 2.0 has no Event Mode).
     pub fn has_event_mode(&self) -> bool {
         match self.model_description() {
@@ -390,6 +538,12 @@ impl Fmu {
     /// `eventModeUsed` (it exchanges in Event Mode, see [`crate::instance3`]), which its FMU
     /// must allow with `hasEventMode`; every other one without.
     pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<Box<dyn Component>, Error> {
+        if !self.has_interface(Interface::CoSimulation) {
+            return Err(Error::fmu(
+                &self.path,
+                FmuProblem::NoInterface(Interface::CoSimulation),
+            ));
+        }
         let fail = || {
             let call = match self.fmi_version() {
                 FmiVersion::Fmi2 => "fmi2Instantiate",
@@ -415,11 +569,18 @@ impl Fmu {
                 // is reloaded.
                 let binding = import.binding(&self.identifier).map_err(|_| fail())?;
                 let resources = import.canonical_resource_path_string();
-                Instance::new(binding, name, token, &resources, logging_on)
-                    .map(|i| Box::new(i) as Box<dyn Component>)
-                    .map_err(|e| match e {
-                        InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
-                    })
+                Instance::new(
+                    binding,
+                    Interface::CoSimulation,
+                    name,
+                    token,
+                    &resources,
+                    logging_on,
+                )
+                .map(|i| Box::new(i) as Box<dyn Component>)
+                .map_err(|e| match e {
+                    InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
+                })
             }
             Import::Fmi3 { dir, library, .. } => {
                 let event_mode = self.feedthrough;
@@ -510,7 +671,12 @@ fn check_root(doc: &roxmltree::Document) -> Result<FmiVersion, FmuProblem> {
     } else {
         return Err(FmuProblem::UnsupportedVersion(version.to_owned()));
     };
-    if !root.children().any(|n| n.has_tag_name("CoSimulation")) {
+    // FMI 2.0 Model Exchange is imported (crate::me); FMI 3.0 only as co-simulation.
+    let interface = |n: roxmltree::Node| {
+        n.has_tag_name("CoSimulation")
+            || (version == FmiVersion::Fmi2 && n.has_tag_name("ModelExchange"))
+    };
+    if !root.children().any(interface) {
         return Err(FmuProblem::NoCoSimulation);
     }
     Ok(version)
@@ -779,8 +945,11 @@ fn elf_problem(bytes: &[u8]) -> Option<String> {
 }
 
 /// The first fmi2 function the runtime may call that the binary does not export.
-fn missing_function(b: &fmi::fmi2::binding::Fmi2Binding) -> Option<&'static str> {
-    [
+fn missing_function(
+    b: &fmi::fmi2::binding::Fmi2Binding,
+    interface: Interface,
+) -> Option<&'static str> {
+    let common = [
         ("fmi2GetTypesPlatform", b.fmi2GetTypesPlatform.is_err()),
         ("fmi2GetVersion", b.fmi2GetVersion.is_err()),
         ("fmi2SetDebugLogging", b.fmi2SetDebugLogging.is_err()),
@@ -806,11 +975,75 @@ fn missing_function(b: &fmi::fmi2::binding::Fmi2Binding) -> Option<&'static str>
         ("fmi2SetBoolean", b.fmi2SetBoolean.is_err()),
         ("fmi2SetString", b.fmi2SetString.is_err()),
         ("fmi2FreeFMUstate", b.fmi2FreeFMUstate.is_err()),
+    ];
+    let co_simulation = [
         ("fmi2DoStep", b.fmi2DoStep.is_err()),
         ("fmi2GetStatus", b.fmi2GetStatus.is_err()),
-    ]
-    .into_iter()
-    .find_map(|(name, missing)| missing.then_some(name))
+    ];
+    let model_exchange = [
+        ("fmi2EnterEventMode", b.fmi2EnterEventMode.is_err()),
+        ("fmi2NewDiscreteStates", b.fmi2NewDiscreteStates.is_err()),
+        (
+            "fmi2EnterContinuousTimeMode",
+            b.fmi2EnterContinuousTimeMode.is_err(),
+        ),
+        (
+            "fmi2CompletedIntegratorStep",
+            b.fmi2CompletedIntegratorStep.is_err(),
+        ),
+        ("fmi2SetTime", b.fmi2SetTime.is_err()),
+        (
+            "fmi2SetContinuousStates",
+            b.fmi2SetContinuousStates.is_err(),
+        ),
+        ("fmi2GetDerivatives", b.fmi2GetDerivatives.is_err()),
+        ("fmi2GetEventIndicators", b.fmi2GetEventIndicators.is_err()),
+        (
+            "fmi2GetContinuousStates",
+            b.fmi2GetContinuousStates.is_err(),
+        ),
+        (
+            "fmi2GetNominalsOfContinuousStates",
+            b.fmi2GetNominalsOfContinuousStates.is_err(),
+        ),
+    ];
+    let specific: &[(&'static str, bool)] = match interface {
+        Interface::CoSimulation => &co_simulation,
+        Interface::ModelExchange => &model_exchange,
+    };
+    common
+        .iter()
+        .chain(specific)
+        .find_map(|&(name, missing)| missing.then_some(name))
+}
+
+/// Checks the continuous states of a Model Exchange FMU: each `<Derivatives>` unknown is a Real
+/// variable whose `derivative` attribute names a Real state (FMI 2.0, section 2.2.8).
+fn check_states(md: &Fmi2ModelDescription) -> Result<(), FmuProblem> {
+    let variables = &md.model_variables.variables;
+    let real = |index: u32| {
+        index
+            .checked_sub(1)
+            .and_then(|i| variables.get(i as usize))
+            .and_then(|sv| match &sv.elem {
+                ScalarVariableElement::Real(r) => Some(r),
+                _ => None,
+            })
+    };
+    for unknown in &md.model_structure.derivatives.unknowns {
+        let bad = |what: &str| {
+            FmuProblem::BadModelDescription(format!(
+                "ModelStructure/Derivatives: Unknown index {} {what}",
+                unknown.index
+            ))
+        };
+        let derivative = real(unknown.index).ok_or_else(|| bad("is not a Real variable"))?;
+        let state = derivative
+            .derivative
+            .ok_or_else(|| bad("has no derivative attribute"))?;
+        real(state).ok_or_else(|| bad("is the derivative of no Real variable"))?;
+    }
+    Ok(())
 }
 
 /// Collapses a multi-line message into one line; control characters a file put in it (a NUL

@@ -27,8 +27,10 @@ use fmi::fmi2::schema::Causality;
 
 use crate::component::{Called, Component};
 use crate::error::{Error, FmuProblem, ScenarioProblem};
+use crate::instance::Interface;
 use crate::loader::{Fmu, VarType, Variable};
 use crate::logging;
+use crate::me::{Counts, MeComponent, Tolerances};
 use crate::record::Recorder;
 use crate::scenario::{Scenario, Value, split_reference};
 
@@ -137,6 +139,9 @@ struct Comp<'f> {
     fmu: &'f Fmu,
     logging: bool,
     feedthrough: bool,
+    interface: Interface,
+    /// The integration settings of a Model Exchange component.
+    tolerances: Option<Tolerances>,
     params: Vec<(String, Param)>,
     /// Inputs to set, with the slot each one comes from (same order as the input buffers).
     inputs: Buffers,
@@ -180,6 +185,9 @@ pub struct RunSummary {
     pub metrics: Vec<MetricResult>,
     /// Wall-clock time of initialization and stepping.
     pub elapsed: Duration,
+    /// What the integration of each Model Exchange component counted (instance name, counts),
+    /// in scenario order.
+    pub model_exchange: Vec<(String, Counts)>,
 }
 
 /// A scenario resolved against loaded FMUs, ready to run any number of times.
@@ -353,6 +361,10 @@ impl<'f> System<'f> {
         for (live, comp) in live.iter_mut().zip(&self.comps) {
             check(live.instance.terminate(), &comp.name, t_end)?;
         }
+        let model_exchange = live
+            .iter()
+            .filter_map(|l| Some((l.instance.name().to_owned(), l.instance.counts()?)))
+            .collect();
         kept.live = live;
         kept.fmus.clear();
         kept.fmus.extend(self.comps.iter().map(|c| c.fmu));
@@ -375,6 +387,7 @@ impl<'f> System<'f> {
             steps: self.steps,
             metrics,
             elapsed: began.elapsed(),
+            model_exchange,
         })
     }
 
@@ -388,7 +401,12 @@ impl<'f> System<'f> {
                 .iter()
                 .zip(&kept.fmus)
                 .zip(&kept.live)
-                .all(|((c, f), l)| std::ptr::eq(c.fmu, *f) && l.instance.name() == c.name);
+                .all(|((c, f), l)| {
+                    std::ptr::eq(c.fmu, *f)
+                        && l.instance.name() == c.name
+                        && l.instance.counts().is_some()
+                            == (c.interface == Interface::ModelExchange)
+                });
         let reused = std::mem::take(&mut kept.live);
         kept.fmus.clear();
         let mut instances = Vec::with_capacity(self.comps.len());
@@ -400,7 +418,12 @@ impl<'f> System<'f> {
         } else {
             drop(reused);
             for comp in &self.comps {
-                instances.push(comp.fmu.instantiate(&comp.name, comp.logging)?);
+                instances.push(match comp.tolerances {
+                    Some(tolerances) if comp.interface == Interface::ModelExchange => Box::new(
+                        MeComponent::new(comp.fmu, &comp.name, comp.logging, tolerances)?,
+                    ),
+                    _ => comp.fmu.instantiate(&comp.name, comp.logging)?,
+                });
             }
         }
         self.initialize(instances)
@@ -663,7 +686,17 @@ fn component<'f>(
         return Err(bad(ScenarioProblem::BadComponentName(c.name.clone())));
     }
     let fmu = fmus.fmu(&c.fmu)?;
-    if fmu.once_per_process() && comps.iter().any(|k: &Comp| std::ptr::eq(k.fmu, fmu)) {
+    let (interface, tolerances) = interface(c, fmu).map_err(|reason| {
+        bad(ScenarioProblem::Interface {
+            component: c.name.clone(),
+            reason,
+        })
+    })?;
+    let once = match interface {
+        Interface::CoSimulation => fmu.once_per_process(),
+        Interface::ModelExchange => fmu.once_per_process_me(),
+    };
+    if once && comps.iter().any(|k: &Comp| std::ptr::eq(k.fmu, fmu)) {
         return Err(bad(ScenarioProblem::OncePerProcess(fmu.file_name())));
     }
     let mut params = Vec::with_capacity(c.parameters.len());
@@ -675,6 +708,8 @@ fn component<'f>(
         fmu,
         logging: c.logging,
         feedthrough: fmu.has_feedthrough(),
+        interface,
+        tolerances,
         params,
         inputs: Buffers::default(),
         input_real_src: Vec::new(),
@@ -683,6 +718,44 @@ fn component<'f>(
         reads: Buffers::default(),
         recorded: Buffers::default(),
     })
+}
+
+/// The interface component `c` uses, and its integration settings for Model Exchange; or why
+/// the scenario's choice does not fit the FMU.
+fn interface(
+    c: &crate::scenario::Component,
+    fmu: &Fmu,
+) -> Result<(Interface, Option<Tolerances>), String> {
+    let interface = c.interface.unwrap_or_else(|| fmu.default_interface());
+    if !fmu.has_interface(interface) {
+        return Err(format!(
+            "{} has no {} interface",
+            fmu.file_name(),
+            crate::error::interface_name(interface)
+        ));
+    }
+    if interface == Interface::CoSimulation {
+        let given = [("rtol", c.rtol), ("atol", c.atol), ("max_step", c.max_step)];
+        if let Some((key, _)) = given.iter().find(|(_, v)| v.is_some()) {
+            return Err(format!(
+                "{key} applies to Model Exchange only (interface = \"me\")"
+            ));
+        }
+        return Ok((interface, None));
+    }
+    let rtol = c
+        .rtol
+        .or_else(|| fmu.default_tolerance())
+        .unwrap_or(crate::me::DEFAULT_RTOL);
+    let tolerances = Tolerances {
+        rtol,
+        atol: c.atol.unwrap_or(rtol),
+        max_step: c.max_step,
+    };
+    match tolerances.problem() {
+        Some(problem) => Err(problem),
+        None => Ok((interface, Some(tolerances))),
+    }
 }
 
 /// The start value `value` of variable `name` of component `c`, checked against its FMU.

@@ -397,6 +397,7 @@ pub fn scenario(
         fmu: dir.join(file),
         logging: false,
         parameters,
+        ..Component::default()
     };
     let wire = |from: &str, to: &str| Connection {
         from: from.to_owned(),
@@ -463,8 +464,7 @@ pub fn loop_scenario(
         s.components.push(Component {
             name: "sensor".to_owned(),
             fmu: dir.join(SENSOR_FILE),
-            logging: false,
-            parameters: BTreeMap::new(),
+            ..Component::default()
         });
         s.connections
             .retain(|c| c.to != "controller.y" && c.to != "controller.v");

@@ -63,6 +63,32 @@ pub fn decay3_fmu_with(dir: &Path, defines: &[String]) -> PathBuf {
     )
 }
 
+/// Source of the Model Exchange test FMU `Ball` (a bouncing ball with a timed kick).
+pub const BALL_C: &str = include_str!("../data/ball.c");
+/// Model description of `Ball`.
+pub const BALL_XML: &str = include_str!("../data/ball.xml");
+
+/// A `Ball.fmu` in `dir` named `name`, with the model description `xml` and `ball.c` compiled
+/// with `defines`.
+pub fn ball_fmu_with(dir: &Path, name: &str, xml: &str, defines: &[String]) -> PathBuf {
+    let tag: String = defines
+        .iter()
+        .flat_map(|d| d.chars())
+        .filter(char::is_ascii_alphanumeric)
+        .collect();
+    // Tests run in parallel threads: each compiles into a folder of its own.
+    static BUILDS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let build = BUILDS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let lib = compile_library(BALL_C, &format!("Ball{tag}_{build}"), defines);
+    decay_fmu_with(
+        dir,
+        name,
+        xml,
+        "binaries/linux64/Ball.so",
+        &std::fs::read(lib).unwrap(),
+    )
+}
+
 /// `source` (a C file) compiled with `defines` into `<identifier>.so`, in a folder of its own.
 fn compile_library(source: &str, identifier: &str, defines: &[String]) -> PathBuf {
     let dir =
