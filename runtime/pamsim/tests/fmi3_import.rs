@@ -174,7 +174,10 @@ fn fmi3_and_mixed_loops_equal_the_fmi2_loops_bit_for_bit() {
             }
         }
     }
-    assert_eq!(loops, Condition::PLANT.len() * LOADS.len() * CONTROLLERS.len() * mixes.len());
+    assert_eq!(
+        loops,
+        Condition::PLANT.len() * LOADS.len() * CONTROLLERS.len() * mixes.len()
+    );
     println!("{loops} loops: max difference 0, every value equal bit for bit");
 }
 
