@@ -20,6 +20,11 @@ PACKAGER = "cargo run --release -p fmu-pack"
 _MEASUREMENTS = pytest.StashKey[list[tuple[str, str]]]()
 
 
+#: The FMUs that also offer Model Exchange (the README's list); every other one, a sampled-data law
+#: or a sampled device, is co-simulation only.
+MODEL_EXCHANGE = ("PamPlant", "PamReference")
+
+
 def workspace_fmus() -> list[str]:
     """Model identifiers of the FMU crates: [package.metadata.fmu] in fmu/*/Cargo.toml."""
     identifiers = []

@@ -17,7 +17,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from closed_loop import condition_plant_params, run_closed_loop
-from conftest import FMU_DIR, PACKAGER, REPO, fmu_file, workspace_fmus
+from conftest import FMU_DIR, MODEL_EXCHANGE, PACKAGER, REPO, fmu_file, workspace_fmus
 
 FMU3_DIR = REPO / "target" / "fmu3"
 IDENTIFIERS = workspace_fmus()
@@ -48,11 +48,11 @@ def test_model_description_is_fmi3_co_simulation_with_true_flags(identifier):
     assert md.fmiVersion == "3.0"
     assert md.scheduledExecution is None
     assert md.coSimulation.modelIdentifier == identifier
-    # The plant and the reference are Model Exchange FMUs too; the controllers, sampled-data laws, are not.
-    if identifier in CONTROLLERS:
-        assert md.modelExchange is None
-    else:
+    # The plant and the reference are Model Exchange FMUs too; the others, sampled-data laws, are not.
+    if identifier in MODEL_EXCHANGE:
         assert md.modelExchange.modelIdentifier == identifier
+    else:
+        assert md.modelExchange is None
     with zipfile.ZipFile(path) as archive:
         assert f"binaries/x86_64-linux/{identifier}.so" in archive.namelist()
         xml = archive.read("modelDescription.xml")

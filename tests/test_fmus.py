@@ -15,7 +15,7 @@ from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from conftest import REPO, fmu_file, packed_fmus, workspace_fmus
+from conftest import MODEL_EXCHANGE, REPO, fmu_file, packed_fmus, workspace_fmus
 from plant_reference import PlantParams
 
 #: The workspace's FMU crates and whatever else the packager wrote.
@@ -128,11 +128,11 @@ def test_model_description_reads_and_is_co_simulation(identifier, capsys):
     assert md.fmiVersion == "2.0"
     assert md.coSimulation is not None
     assert md.coSimulation.modelIdentifier == identifier
-    # The plant and the reference are Model Exchange FMUs too; the controllers, sampled-data laws, are not.
-    if identifier in ("PidController", "TsController", "NdotsController"):
-        assert md.modelExchange is None
-    else:
+    # The plant and the reference are Model Exchange FMUs too; the others, sampled-data laws, are not.
+    if identifier in MODEL_EXCHANGE:
         assert md.modelExchange.modelIdentifier == identifier
+    else:
+        assert md.modelExchange is None
     fmpy.dump(str(path))
     assert identifier in capsys.readouterr().out
 
