@@ -86,7 +86,7 @@ pub enum FmuProblem {
     /// must export.
     #[error("the binary does not export {0}")]
     MissingFunction(&'static str),
-    /// `fmi2Instantiate` or `fmi3InstantiateCoSimulation` returned NULL.
+    /// An instantiate function returned NULL (or a query right after it failed).
     #[error("{call} of instance '{instance}' failed{message}")]
     Instantiate {
         /// The function called.

@@ -30,7 +30,7 @@ pub fn describe(fmu: &Fmu) -> String {
             (
                 md.description.as_deref(),
                 md.generation_tool.as_deref(),
-                md.model_exchange,
+                md.model_exchange.is_some(),
                 md.default_experiment,
             )
         }

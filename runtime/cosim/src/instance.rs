@@ -233,9 +233,14 @@ impl Instance {
 /// The Model Exchange functions (FMI 2.0, section 3.2), for an instance made with
 /// [`Interface::ModelExchange`]: the loader hands such a binding out only when it exports all of
 /// them. Slices are passed with their lengths, which [`crate::me`] makes the FMU's counts.
-impl Instance {
+impl crate::me::MeCalls for Instance {
+    const UPDATE_DISCRETE_STATES: &'static str = "fmi2NewDiscreteStates";
+    const GET_CONTINUOUS_STATES: &'static str = "fmi2GetContinuousStates";
+    const GET_DERIVATIVES: &'static str = "fmi2GetDerivatives";
+    const COMPLETED_INTEGRATOR_STEP: &'static str = "fmi2CompletedIntegratorStep";
+
     /// `fmi2EnterEventMode`.
-    pub fn enter_event_mode(&mut self) -> Called {
+    fn enter_event_mode(&mut self) -> Called {
         // SAFETY: `component` is a live instance of this binding.
         status("fmi2EnterEventMode", unsafe {
             self.binding.fmi2EnterEventMode(self.component)
@@ -243,10 +248,10 @@ impl Instance {
     }
 
     /// `fmi2NewDiscreteStates`; fills `info`.
-    pub fn new_discrete_states(&mut self, info: &mut EventInfo) -> Called {
+    fn update_discrete_states(&mut self, info: &mut EventInfo) -> Called {
         let mut raw = binding::fmi2EventInfo::default();
         // SAFETY: `raw` is a valid fmi2EventInfo for the FMU to write; `component` is live.
-        let result = status("fmi2NewDiscreteStates", unsafe {
+        let result = status(Self::UPDATE_DISCRETE_STATES, unsafe {
             self.binding.fmi2NewDiscreteStates(self.component, &mut raw)
         });
         let yes = |b: binding::fmi2Boolean| b != binding::fmi2False as binding::fmi2Boolean;
@@ -261,7 +266,7 @@ impl Instance {
     }
 
     /// `fmi2EnterContinuousTimeMode`.
-    pub fn enter_continuous_time_mode(&mut self) -> Called {
+    fn enter_continuous_time_mode(&mut self) -> Called {
         // SAFETY: `component` is a live instance of this binding.
         status("fmi2EnterContinuousTimeMode", unsafe {
             self.binding.fmi2EnterContinuousTimeMode(self.component)
@@ -270,10 +275,10 @@ impl Instance {
 
     /// `fmi2CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint = true)`: whether the FMU
     /// asks for Event Mode (a step event) and whether it asks to terminate.
-    pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), Failed> {
+    fn completed_integrator_step(&mut self) -> Result<(bool, bool), Failed> {
         let (mut enter, mut terminate) = (0, 0);
         // SAFETY: both out-pointers point at live fmi2Booleans; `component` is live.
-        status("fmi2CompletedIntegratorStep", unsafe {
+        status(Self::COMPLETED_INTEGRATOR_STEP, unsafe {
             self.binding.fmi2CompletedIntegratorStep(
                 self.component,
                 binding::fmi2True as binding::fmi2Boolean,
@@ -285,7 +290,7 @@ impl Instance {
     }
 
     /// `fmi2SetTime`.
-    pub fn set_time(&mut self, time: f64) -> Called {
+    fn set_time(&mut self, time: f64) -> Called {
         // SAFETY: `component` is a live instance of this binding.
         status("fmi2SetTime", unsafe {
             self.binding.fmi2SetTime(self.component, time)
@@ -293,7 +298,7 @@ impl Instance {
     }
 
     /// `fmi2SetContinuousStates` with `x.len()` states.
-    pub fn set_continuous_states(&mut self, x: &[f64]) -> Called {
+    fn set_continuous_states(&mut self, x: &[f64]) -> Called {
         // SAFETY: `x` holds `x.len()` elements; `component` is live.
         status("fmi2SetContinuousStates", unsafe {
             self.binding
@@ -302,25 +307,25 @@ impl Instance {
     }
 
     /// `fmi2GetContinuousStates` into `x` (`x.len()` states).
-    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Called {
+    fn get_continuous_states(&mut self, x: &mut [f64]) -> Called {
         // SAFETY: `x` holds `x.len()` writable elements; `component` is live.
-        status("fmi2GetContinuousStates", unsafe {
+        status(Self::GET_CONTINUOUS_STATES, unsafe {
             self.binding
                 .fmi2GetContinuousStates(self.component, x.as_mut_ptr(), x.len())
         })
     }
 
     /// `fmi2GetDerivatives` into `dx` (`dx.len()` states).
-    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Called {
+    fn get_derivatives(&mut self, dx: &mut [f64]) -> Called {
         // SAFETY: `dx` holds `dx.len()` writable elements; `component` is live.
-        status("fmi2GetDerivatives", unsafe {
+        status(Self::GET_DERIVATIVES, unsafe {
             self.binding
                 .fmi2GetDerivatives(self.component, dx.as_mut_ptr(), dx.len())
         })
     }
 
     /// `fmi2GetEventIndicators` into `z` (`z.len()` indicators).
-    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Called {
+    fn get_event_indicators(&mut self, z: &mut [f64]) -> Called {
         // SAFETY: `z` holds `z.len()` writable elements; `component` is live.
         status("fmi2GetEventIndicators", unsafe {
             self.binding
@@ -329,7 +334,7 @@ impl Instance {
     }
 
     /// `fmi2GetNominalsOfContinuousStates` into `nominals`.
-    pub fn get_nominals(&mut self, nominals: &mut [f64]) -> Called {
+    fn get_nominals(&mut self, nominals: &mut [f64]) -> Called {
         // SAFETY: `nominals` holds `nominals.len()` writable elements; `component` is live.
         status("fmi2GetNominalsOfContinuousStates", unsafe {
             self.binding.fmi2GetNominalsOfContinuousStates(

@@ -24,7 +24,7 @@ use std::path::Path;
 use fmi::fmi3::binding::{self, Fmi3Binding};
 
 use crate::component::{Called, Component, Failed};
-use crate::instance::{InstantiateFailure, deliver, same_length};
+use crate::instance::{EventInfo, InstantiateFailure, deliver, same_length};
 
 /// Most `fmi3UpdateDiscreteStates` calls at one instant before the master gives up: an FMU
 /// that keeps asking for another update iterates forever (FMI 3.0 leaves the bound to the
@@ -140,13 +140,15 @@ impl Instance3 {
     /// Calls `fmi3InstantiateCoSimulation` through `binding`, whose library exports every
     /// function this type calls (the loader checks that before it hands a binding out).
     /// `resource_path` is the absolute path of `resources/` with a trailing separator.
+    /// `event_mode`: `None` instantiates for Model Exchange (`fmi3InstantiateModelExchange`,
+    /// for [`crate::me`]), `Some(eventModeUsed)` for co-simulation.
     pub(crate) fn new(
         binding: Fmi3Binding,
         name: &str,
         token: &str,
         resource_path: &str,
         logging_on: bool,
-        event_mode: bool,
+        event_mode: Option<bool>,
     ) -> Result<Instance3, InstantiateFailure> {
         let c = |s: &str| CString::new(s).map_err(|_| InstantiateFailure::Nul);
         let (c_name, c_token, c_resources) = (c(name)?, c(token)?, c(resource_path)?);
@@ -155,22 +157,33 @@ impl Instance3 {
         // the heap buffer of `c_name`, kept in the returned instance until after
         // fmi3FreeInstance (moving a `CString` does not move its buffer); no
         // intermediate variables are requested (null pointer, count 0); the binding exports
-        // fmi3InstantiateCoSimulation (checked by the loader).
+        // the instantiate function called (checked by the loader for the interface asked).
         let instance = unsafe {
-            binding.fmi3InstantiateCoSimulation(
-                c_name.as_ptr(),
-                c_token.as_ptr(),
-                c_resources.as_ptr(),
-                false,
-                logging_on,
-                event_mode,
-                false,
-                std::ptr::null(),
-                0,
-                environment,
-                Some(log_message),
-                None,
-            )
+            match event_mode {
+                Some(event_mode) => binding.fmi3InstantiateCoSimulation(
+                    c_name.as_ptr(),
+                    c_token.as_ptr(),
+                    c_resources.as_ptr(),
+                    false,
+                    logging_on,
+                    event_mode,
+                    false,
+                    std::ptr::null(),
+                    0,
+                    environment,
+                    Some(log_message),
+                    None,
+                ),
+                None => binding.fmi3InstantiateModelExchange(
+                    c_name.as_ptr(),
+                    c_token.as_ptr(),
+                    c_resources.as_ptr(),
+                    false,
+                    logging_on,
+                    environment,
+                    Some(log_message),
+                ),
+            }
         };
         if instance.is_null() {
             return Err(InstantiateFailure::Null);
@@ -178,7 +191,7 @@ impl Instance3 {
         Ok(Instance3 {
             binding,
             instance,
-            event_mode,
+            event_mode: event_mode.unwrap_or(false),
             in_event_mode: false,
             booleans: Vec::new(),
             name: name.to_owned(),
@@ -227,6 +240,153 @@ impl Instance3 {
             call: CALL,
             status: "discreteStatesNeedUpdate = true after 100 calls",
         })
+    }
+}
+
+/// The Model Exchange functions (FMI 3.0, section 3.2), for an instance made for Model Exchange
+/// (`event_mode` `None` in [`Instance3::new`]): the loader hands such a binding out only when
+/// it exports all of them. Slices are passed with their lengths, which [`crate::me`] makes the
+/// FMU's counts. Booleans come back through bytes, as in `leave_event_mode`.
+impl crate::me::MeCalls for Instance3 {
+    const UPDATE_DISCRETE_STATES: &'static str = "fmi3UpdateDiscreteStates";
+    const GET_CONTINUOUS_STATES: &'static str = "fmi3GetContinuousStates";
+    const GET_DERIVATIVES: &'static str = "fmi3GetContinuousStateDerivatives";
+    const COMPLETED_INTEGRATOR_STEP: &'static str = "fmi3CompletedIntegratorStep";
+
+    /// `fmi3EnterEventMode` (FMI 3.0: no arguments).
+    fn enter_event_mode(&mut self) -> Called {
+        // SAFETY: `instance` is live.
+        status("fmi3EnterEventMode", unsafe {
+            self.binding.fmi3EnterEventMode(self.instance)
+        })
+    }
+
+    /// `fmi3UpdateDiscreteStates`; fills `info`.
+    fn update_discrete_states(&mut self, info: &mut EventInfo) -> Called {
+        let (mut again, mut terminate, mut nominals, mut values, mut defined) =
+            (0u8, 0u8, 0u8, 0u8, 0u8);
+        let mut next_time = 0.0;
+        let flag = |b: &mut u8| b as *mut u8 as *mut bool;
+        // SAFETY: every out-argument points to a local that outlives the call (a byte in place
+        // of an `fmi3Boolean`); `instance` is live.
+        let result = status(Self::UPDATE_DISCRETE_STATES, unsafe {
+            self.binding.fmi3UpdateDiscreteStates(
+                self.instance,
+                flag(&mut again),
+                flag(&mut terminate),
+                flag(&mut nominals),
+                flag(&mut values),
+                flag(&mut defined),
+                &mut next_time,
+            )
+        });
+        *info = EventInfo {
+            new_discrete_states_needed: again != 0,
+            terminate_simulation: terminate != 0,
+            nominals_changed: nominals != 0,
+            values_changed: values != 0,
+            next_event_time: (defined != 0).then_some(next_time),
+        };
+        result
+    }
+
+    /// `fmi3EnterContinuousTimeMode`.
+    fn enter_continuous_time_mode(&mut self) -> Called {
+        // SAFETY: `instance` is live.
+        status("fmi3EnterContinuousTimeMode", unsafe {
+            self.binding.fmi3EnterContinuousTimeMode(self.instance)
+        })
+    }
+
+    /// `fmi3CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint = true)`: whether the FMU
+    /// asks for Event Mode (a step event) and whether it asks to terminate.
+    fn completed_integrator_step(&mut self) -> Result<(bool, bool), Failed> {
+        let (mut enter, mut terminate) = (0u8, 0u8);
+        let flag = |b: &mut u8| b as *mut u8 as *mut bool;
+        // SAFETY: both out-pointers point at live bytes; `instance` is live.
+        status(Self::COMPLETED_INTEGRATOR_STEP, unsafe {
+            self.binding.fmi3CompletedIntegratorStep(
+                self.instance,
+                true,
+                flag(&mut enter),
+                flag(&mut terminate),
+            )
+        })?;
+        Ok((enter != 0, terminate != 0))
+    }
+
+    /// `fmi3SetTime`.
+    fn set_time(&mut self, time: f64) -> Called {
+        // SAFETY: `instance` is live.
+        status("fmi3SetTime", unsafe {
+            self.binding.fmi3SetTime(self.instance, time)
+        })
+    }
+
+    /// `fmi3SetContinuousStates` with `x.len()` states.
+    fn set_continuous_states(&mut self, x: &[f64]) -> Called {
+        // SAFETY: `x` holds `x.len()` elements; `instance` is live.
+        status("fmi3SetContinuousStates", unsafe {
+            self.binding
+                .fmi3SetContinuousStates(self.instance, x.as_ptr(), x.len())
+        })
+    }
+
+    /// `fmi3GetContinuousStates` into `x`.
+    fn get_continuous_states(&mut self, x: &mut [f64]) -> Called {
+        // SAFETY: `x` holds `x.len()` writable elements; `instance` is live.
+        status(Self::GET_CONTINUOUS_STATES, unsafe {
+            self.binding
+                .fmi3GetContinuousStates(self.instance, x.as_mut_ptr(), x.len())
+        })
+    }
+
+    /// `fmi3GetContinuousStateDerivatives` into `dx`.
+    fn get_derivatives(&mut self, dx: &mut [f64]) -> Called {
+        // SAFETY: `dx` holds `dx.len()` writable elements; `instance` is live.
+        status(Self::GET_DERIVATIVES, unsafe {
+            self.binding
+                .fmi3GetContinuousStateDerivatives(self.instance, dx.as_mut_ptr(), dx.len())
+        })
+    }
+
+    /// `fmi3GetEventIndicators` into `z`.
+    fn get_event_indicators(&mut self, z: &mut [f64]) -> Called {
+        // SAFETY: `z` holds `z.len()` writable elements; `instance` is live.
+        status("fmi3GetEventIndicators", unsafe {
+            self.binding
+                .fmi3GetEventIndicators(self.instance, z.as_mut_ptr(), z.len())
+        })
+    }
+
+    /// `fmi3GetNominalsOfContinuousStates` into `nominals`.
+    fn get_nominals(&mut self, nominals: &mut [f64]) -> Called {
+        // SAFETY: `nominals` holds `nominals.len()` writable elements; `instance` is live.
+        status("fmi3GetNominalsOfContinuousStates", unsafe {
+            self.binding.fmi3GetNominalsOfContinuousStates(
+                self.instance,
+                nominals.as_mut_ptr(),
+                nominals.len(),
+            )
+        })
+    }
+}
+
+impl Instance3 {
+    /// `fmi3GetNumberOfContinuousStates` and `fmi3GetNumberOfEventIndicators`.
+    pub fn numbers(&mut self) -> Result<(usize, usize), Failed> {
+        let (mut nx, mut nz) = (0usize, 0usize);
+        // SAFETY: the out-pointers point at live locals; `instance` is live.
+        status("fmi3GetNumberOfContinuousStates", unsafe {
+            self.binding
+                .fmi3GetNumberOfContinuousStates(self.instance, &mut nx)
+        })?;
+        // SAFETY: as above.
+        status("fmi3GetNumberOfEventIndicators", unsafe {
+            self.binding
+                .fmi3GetNumberOfEventIndicators(self.instance, &mut nz)
+        })?;
+        Ok((nx, nz))
     }
 }
 

@@ -128,6 +128,10 @@ enum Import {
         md: Box<crate::loader3::Fmi3Description>,
         library: PathBuf,
         _library: Box<fmi::fmi3::binding::Fmi3Binding>,
+        /// The Model Exchange library, when the FMU declares that interface.
+        me_library: Option<PathBuf>,
+        /// Its handle when its identifier differs from co-simulation's.
+        _me_library: Option<Box<fmi::fmi3::binding::Fmi3Binding>>,
     },
 }
 
@@ -155,7 +159,7 @@ pub struct Fmu {
     path: PathBuf,
     import: Import,
     identifier: String,
-    /// The Model Exchange model identifier (FMI 2.0), when the FMU declares that interface.
+    /// The Model Exchange model identifier, when the FMU declares that interface.
     me_identifier: Option<String>,
     variables: Vec<Variable>,
     units: Vec<UnitDefinition>,
@@ -213,7 +217,7 @@ impl Fmu {
         let version = check_root(&doc).map_err(fail)?;
         let bad_xml =
             |e: fmi::Error| fail(FmuProblem::BadModelDescription(one_line(&e.to_string())));
-        let mut me_identifier = None;
+        let me_identifier;
         let (import, identifier, variables, feedthrough, platforms) = match version {
             FmiVersion::Fmi2 => {
                 let import = <Fmi2Import as FmiImport>::new(dir, &xml).map_err(bad_xml)?;
@@ -309,12 +313,47 @@ impl Fmu {
                 if let Some(missing) = crate::loader3::missing_function(&binding) {
                     return Err(fail(FmuProblem::MissingFunction(missing)));
                 }
+                me_identifier = md
+                    .model_exchange
+                    .as_ref()
+                    .map(|_| {
+                        c_identifier(
+                            md.model_exchange_attribute("modelIdentifier")
+                                .map(str::to_owned),
+                        )
+                    })
+                    .transpose()
+                    .map_err(fail)?;
+                let (me_library, me_binding) = match &me_identifier {
+                    Some(me) if *me != identifier => {
+                        let (me_binding, me_library) = open_library(
+                            dir.path(),
+                            me,
+                            platform,
+                            &platforms,
+                            crate::instance3::open,
+                        )
+                        .map_err(fail)?;
+                        (Some(me_library), Some(Box::new(me_binding)))
+                    }
+                    Some(_) => (Some(library.clone()), None),
+                    None => (None, None),
+                };
+                if me_identifier.is_some()
+                    && let Some(missing) = crate::loader3::missing_me_function(
+                        me_binding.as_deref().unwrap_or(&binding),
+                    )
+                {
+                    return Err(fail(FmuProblem::MissingFunction(missing)));
+                }
                 (
                     Import::Fmi3 {
                         dir,
                         md: Box::new(md),
                         library,
                         _library: Box::new(binding),
+                        me_library,
+                        _me_library: me_binding,
                     },
                     identifier,
                     variables,
@@ -389,7 +428,7 @@ impl Fmu {
     }
 
     /// Whether the model description declares `interface` (its functions are then exported:
-    /// the loader checked them). FMI 3.0 Model Exchange is not imported: false.
+    /// the loader checked them).
     pub fn has_interface(&self, interface: Interface) -> bool {
         match (interface, self.model_description()) {
             (Interface::CoSimulation, ModelDescription::Fmi2(md)) => md.co_simulation.is_some(),
@@ -409,7 +448,7 @@ impl Fmu {
         }
     }
 
-    /// `canBeInstantiatedOnlyOncePerProcess` of the FMI 2.0 Model Exchange interface.
+    /// `canBeInstantiatedOnlyOncePerProcess` of the Model Exchange interface.
     pub fn once_per_process_me(&self) -> bool {
         match self.model_description() {
             ModelDescription::Fmi2(md) => md
@@ -417,7 +456,9 @@ impl Fmu {
                 .as_ref()
                 .and_then(|me| me.can_be_instantiated_only_once_per_process)
                 .unwrap_or(false),
-            ModelDescription::Fmi3(_) => false,
+            ModelDescription::Fmi3(md) => md
+                .model_exchange_flag("canBeInstantiatedOnlyOncePerProcess")
+                .unwrap_or(false),
         }
     }
 
@@ -437,7 +478,9 @@ impl Fmu {
         }
     }
 
-    /// Whether Model Exchange declares `completedIntegratorStepNotNeeded`.
+    /// Whether Model Exchange lets the importer leave out `CompletedIntegratorStep`: FMI 2.0's
+    /// `completedIntegratorStepNotNeeded`, FMI 3.0's `needsCompletedIntegratorStep` false (its
+    /// default).
     pub fn completed_integrator_step_not_needed(&self) -> bool {
         match self.model_description() {
             ModelDescription::Fmi2(md) => md
@@ -445,7 +488,9 @@ impl Fmu {
                 .as_ref()
                 .and_then(|me| me.completed_integrator_step_not_needed)
                 .unwrap_or(false),
-            ModelDescription::Fmi3(_) => false,
+            ModelDescription::Fmi3(md) => !md
+                .model_exchange_flag("needsCompletedIntegratorStep")
+                .unwrap_or(false),
         }
     }
 
@@ -470,19 +515,7 @@ impl Fmu {
         else {
             return Err(no());
         };
-        let fail = || {
-            let message = crate::logging::take_last_message(name)
-                .map(|m| format!(": {}", one_line(&m)))
-                .unwrap_or_default();
-            Error::fmu(
-                &self.path,
-                FmuProblem::Instantiate {
-                    call: "fmi2Instantiate",
-                    instance: name.replace('\0', ""),
-                    message,
-                },
-            )
-        };
+        let fail = || self.instantiate_failure("fmi2Instantiate", name);
         let binding = import.binding(identifier).map_err(|_| fail())?;
         let resources = import.canonical_resource_path_string();
         Instance::new(
@@ -496,6 +529,53 @@ impl Fmu {
         .map_err(|e| match e {
             InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
         })
+    }
+
+    /// Creates an FMI 3.0 Model Exchange instance (`fmi3InstantiateModelExchange`) with this
+    /// library's log callback, for [`crate::me::MeComponent`]; an FMU without that interface is
+    /// [`FmuProblem::NoInterface`].
+    pub fn instantiate_me3(&self, name: &str, logging_on: bool) -> Result<Instance3, Error> {
+        let Import::Fmi3 {
+            dir,
+            me_library: Some(library),
+            ..
+        } = &self.import
+        else {
+            return Err(Error::fmu(
+                &self.path,
+                FmuProblem::NoInterface(Interface::ModelExchange),
+            ));
+        };
+        let fail = || self.instantiate_failure("fmi3InstantiateModelExchange", name);
+        let binding = crate::instance3::open(library).map_err(|_| fail())?;
+        let resources = resource_path3(dir.path()).map_err(|_| fail())?;
+        Instance3::new(
+            binding,
+            name,
+            self.instantiation_token(),
+            &resources,
+            logging_on,
+            None,
+        )
+        .map_err(|e| match e {
+            InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
+        })
+    }
+
+    /// The error of a failed call `call` making instance `name` (the instantiate function, or a
+    /// query right after it), with the last message the FMU logged for it.
+    pub(crate) fn instantiate_failure(&self, call: &'static str, name: &str) -> Error {
+        let message = crate::logging::take_last_message(name)
+            .map(|m| format!(": {}", one_line(&m)))
+            .unwrap_or_default();
+        Error::fmu(
+            &self.path,
+            FmuProblem::Instantiate {
+                call,
+                instance: name.replace('\0', ""),
+                message,
+            },
+        )
     }
 
     /// `hasEventMode` of an FMI 3.0 co-simulation interface (FMI 2.0 has no Event Mode).
@@ -549,18 +629,7 @@ impl Fmu {
                 FmiVersion::Fmi2 => "fmi2Instantiate",
                 FmiVersion::Fmi3 => "fmi3InstantiateCoSimulation",
             };
-            let message = crate::logging::take_last_message(name)
-                .map(|m| format!(": {}", one_line(&m)))
-                .unwrap_or_default();
-            let instance = name.replace('\0', "");
-            Error::fmu(
-                &self.path,
-                FmuProblem::Instantiate {
-                    call,
-                    instance,
-                    message,
-                },
-            )
+            self.instantiate_failure(call, name)
         };
         let token = self.instantiation_token();
         match &self.import {
@@ -591,16 +660,19 @@ impl Fmu {
                     ));
                 }
                 let binding = crate::instance3::open(library).map_err(|_| fail())?;
-                let mut resources = std::path::absolute(dir.path().join("resources"))
-                    .map_err(|_| fail())?
-                    .to_string_lossy()
-                    .into_owned();
-                resources.push(std::path::MAIN_SEPARATOR);
-                Instance3::new(binding, name, token, &resources, logging_on, event_mode)
-                    .map(|i| Box::new(i) as Box<dyn Component>)
-                    .map_err(|e| match e {
-                        InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
-                    })
+                let resources = resource_path3(dir.path()).map_err(|_| fail())?;
+                Instance3::new(
+                    binding,
+                    name,
+                    token,
+                    &resources,
+                    logging_on,
+                    Some(event_mode),
+                )
+                .map(|i| Box::new(i) as Box<dyn Component>)
+                .map_err(|e| match e {
+                    InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
+                })
             }
         }
     }
@@ -652,6 +724,16 @@ fn read_model_description(dir: &Path) -> Result<String, FmuProblem> {
     }
 }
 
+/// The FMI 3.0 `resourcePath` of the FMU unpacked in `dir`: the absolute path of `resources/`
+/// with a trailing separator.
+fn resource_path3(dir: &Path) -> std::io::Result<String> {
+    let mut resources = std::path::absolute(dir.join("resources"))?
+        .to_string_lossy()
+        .into_owned();
+    resources.push(std::path::MAIN_SEPARATOR);
+    Ok(resources)
+}
+
 /// Checks that `doc` is an FMI 2.0 or 3.0 model description with a co-simulation interface,
 /// and says which.
 fn check_root(doc: &roxmltree::Document) -> Result<FmiVersion, FmuProblem> {
@@ -671,7 +753,8 @@ fn check_root(doc: &roxmltree::Document) -> Result<FmiVersion, FmuProblem> {
     } else {
         return Err(FmuProblem::UnsupportedVersion(version.to_owned()));
     };
-    // FMI 2.0 Model Exchange is imported (crate::me); FMI 3.0 only as co-simulation.
+    // FMI 2.0 Model Exchange is imported (crate::me) alone; FMI 3.0 Model Exchange beside
+    // co-simulation (crate::loader3 reads the model identifier from <CoSimulation>).
     let interface = |n: roxmltree::Node| {
         n.has_tag_name("CoSimulation")
             || (version == FmiVersion::Fmi2 && n.has_tag_name("ModelExchange"))

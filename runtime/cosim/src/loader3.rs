@@ -26,8 +26,8 @@ pub struct Fmi3Description {
     pub description: Option<String>,
     /// `generationTool`.
     pub generation_tool: Option<String>,
-    /// Whether there is a `<ModelExchange>` element.
-    pub model_exchange: bool,
+    /// Every attribute of `<ModelExchange>`, by name, when there is that element.
+    pub model_exchange: Option<Vec<(String, String)>>,
     /// `<DefaultExperiment>`: start, stop, step size, tolerance.
     pub default_experiment: Option<[Option<f64>; 4]>,
     /// Every attribute of `<CoSimulation>`, by name.
@@ -45,11 +45,13 @@ impl Fmi3Description {
                 ))
             })
         };
-        let co_simulation = child(root, "CoSimulation")
-            .ok_or(FmuProblem::NoCoSimulation)?
-            .attributes()
-            .map(|a| (a.name().to_owned(), a.value().to_owned()))
-            .collect();
+        let attributes = |node: roxmltree::Node| {
+            node.attributes()
+                .map(|a| (a.name().to_owned(), a.value().to_owned()))
+                .collect()
+        };
+        let co_simulation =
+            attributes(child(root, "CoSimulation").ok_or(FmuProblem::NoCoSimulation)?);
         let default_experiment = child(root, "DefaultExperiment").map(|de| {
             ["startTime", "stopTime", "stepSize", "tolerance"]
                 .map(|name| de.attribute(name).and_then(|v| v.parse().ok()))
@@ -60,7 +62,7 @@ impl Fmi3Description {
             instantiation_token: required("instantiationToken")?,
             description: root.attribute("description").map(str::to_owned),
             generation_tool: root.attribute("generationTool").map(str::to_owned),
-            model_exchange: child(root, "ModelExchange").is_some(),
+            model_exchange: child(root, "ModelExchange").map(attributes),
             default_experiment,
             co_simulation,
         })
@@ -77,11 +79,30 @@ impl Fmi3Description {
     /// The boolean attribute `name` of `<CoSimulation>` (`true`/`1` or `false`/`0`, as XML
     /// Schema writes booleans); absent or unreadable is `None`.
     pub fn co_simulation_flag(&self, name: &str) -> Option<bool> {
-        match self.co_simulation_attribute(name)? {
-            "true" | "1" => Some(true),
-            "false" | "0" => Some(false),
-            _ => None,
-        }
+        flag(self.co_simulation_attribute(name)?)
+    }
+
+    /// The attribute `name` of `<ModelExchange>`.
+    pub fn model_exchange_attribute(&self, name: &str) -> Option<&str> {
+        self.model_exchange
+            .as_ref()?
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_str())
+    }
+
+    /// The boolean attribute `name` of `<ModelExchange>`, as [`Self::co_simulation_flag`].
+    pub fn model_exchange_flag(&self, name: &str) -> Option<bool> {
+        flag(self.model_exchange_attribute(name)?)
+    }
+}
+
+/// An XML Schema boolean (`true`/`1` or `false`/`0`); anything else is `None`.
+fn flag(text: &str) -> Option<bool> {
+    match text {
+        "true" | "1" => Some(true),
+        "false" | "0" => Some(false),
+        _ => None,
     }
 }
 
@@ -195,15 +216,78 @@ pub(crate) fn feedthrough(doc: &roxmltree::Document, variables: &[Variable]) -> 
             })
 }
 
-/// The first fmi3 function the runtime may call that the binary does not export.
+/// The first fmi3 function of Model Exchange ([`crate::me`] through
+/// [`crate::instance3::Instance3`]) that the binary does not export, after the functions
+/// co-simulation and Model Exchange share.
+pub(crate) fn missing_me_function(b: &Fmi3Binding) -> Option<&'static str> {
+    common_missing(b).or_else(|| {
+        [
+            (
+                "fmi3InstantiateModelExchange",
+                b.fmi3InstantiateModelExchange.is_err(),
+            ),
+            (
+                "fmi3EnterContinuousTimeMode",
+                b.fmi3EnterContinuousTimeMode.is_err(),
+            ),
+            (
+                "fmi3CompletedIntegratorStep",
+                b.fmi3CompletedIntegratorStep.is_err(),
+            ),
+            ("fmi3SetTime", b.fmi3SetTime.is_err()),
+            (
+                "fmi3SetContinuousStates",
+                b.fmi3SetContinuousStates.is_err(),
+            ),
+            (
+                "fmi3GetContinuousStateDerivatives",
+                b.fmi3GetContinuousStateDerivatives.is_err(),
+            ),
+            ("fmi3GetEventIndicators", b.fmi3GetEventIndicators.is_err()),
+            (
+                "fmi3GetContinuousStates",
+                b.fmi3GetContinuousStates.is_err(),
+            ),
+            (
+                "fmi3GetNominalsOfContinuousStates",
+                b.fmi3GetNominalsOfContinuousStates.is_err(),
+            ),
+            (
+                "fmi3GetNumberOfContinuousStates",
+                b.fmi3GetNumberOfContinuousStates.is_err(),
+            ),
+            (
+                "fmi3GetNumberOfEventIndicators",
+                b.fmi3GetNumberOfEventIndicators.is_err(),
+            ),
+        ]
+        .into_iter()
+        .find_map(|(name, missing)| missing.then_some(name))
+    })
+}
+
+/// The first fmi3 function of co-simulation the binary does not export, after the functions
+/// co-simulation and Model Exchange share.
 pub(crate) fn missing_function(b: &Fmi3Binding) -> Option<&'static str> {
+    common_missing(b).or_else(|| {
+        [
+            (
+                "fmi3InstantiateCoSimulation",
+                b.fmi3InstantiateCoSimulation.is_err(),
+            ),
+            ("fmi3EnterStepMode", b.fmi3EnterStepMode.is_err()),
+            ("fmi3DoStep", b.fmi3DoStep.is_err()),
+        ]
+        .into_iter()
+        .find_map(|(name, missing)| missing.then_some(name))
+    })
+}
+
+/// The first fmi3 function both interfaces call that the binary does not export.
+fn common_missing(b: &Fmi3Binding) -> Option<&'static str> {
     [
         ("fmi3GetVersion", b.fmi3GetVersion.is_err()),
         ("fmi3SetDebugLogging", b.fmi3SetDebugLogging.is_err()),
-        (
-            "fmi3InstantiateCoSimulation",
-            b.fmi3InstantiateCoSimulation.is_err(),
-        ),
         ("fmi3FreeInstance", b.fmi3FreeInstance.is_err()),
         (
             "fmi3EnterInitializationMode",
@@ -218,7 +302,6 @@ pub(crate) fn missing_function(b: &Fmi3Binding) -> Option<&'static str> {
             "fmi3UpdateDiscreteStates",
             b.fmi3UpdateDiscreteStates.is_err(),
         ),
-        ("fmi3EnterStepMode", b.fmi3EnterStepMode.is_err()),
         ("fmi3Terminate", b.fmi3Terminate.is_err()),
         ("fmi3Reset", b.fmi3Reset.is_err()),
         ("fmi3GetFloat64", b.fmi3GetFloat64.is_err()),
@@ -230,7 +313,6 @@ pub(crate) fn missing_function(b: &Fmi3Binding) -> Option<&'static str> {
         ("fmi3SetBoolean", b.fmi3SetBoolean.is_err()),
         ("fmi3SetString", b.fmi3SetString.is_err()),
         ("fmi3FreeFMUState", b.fmi3FreeFMUState.is_err()),
-        ("fmi3DoStep", b.fmi3DoStep.is_err()),
     ]
     .into_iter()
     .find_map(|(name, missing)| missing.then_some(name))

@@ -30,7 +30,7 @@ use crate::error::{Error, FmuProblem, ScenarioProblem};
 use crate::instance::Interface;
 use crate::loader::{Fmu, VarType, Variable};
 use crate::logging;
-use crate::me::{Counts, MeComponent, Tolerances};
+use crate::me::{Counts, Tolerances};
 use crate::record::Recorder;
 use crate::scenario::{Scenario, Value, split_reference};
 
@@ -419,9 +419,9 @@ impl<'f> System<'f> {
             drop(reused);
             for comp in &self.comps {
                 instances.push(match comp.tolerances {
-                    Some(tolerances) if comp.interface == Interface::ModelExchange => Box::new(
-                        MeComponent::new(comp.fmu, &comp.name, comp.logging, tolerances)?,
-                    ),
+                    Some(tolerances) if comp.interface == Interface::ModelExchange => {
+                        crate::me::instantiate(comp.fmu, &comp.name, comp.logging, tolerances)?
+                    }
                     _ => comp.fmu.instantiate(&comp.name, comp.logging)?,
                 });
             }

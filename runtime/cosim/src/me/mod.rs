@@ -43,8 +43,8 @@ use std::cell::{Cell, RefCell};
 
 use crate::component::{Called, Component, Failed};
 use crate::error::Error;
-use crate::instance::{EventInfo, Instance};
-use crate::loader::Fmu;
+use crate::instance::EventInfo;
+use crate::loader::{FmiVersion, Fmu};
 use differential_equations::interpolate::Interpolation;
 use differential_equations::methods::ExplicitRungeKutta;
 use differential_equations::ode::{ODE, OrdinaryNumericalMethod};
@@ -134,10 +134,74 @@ enum Mode {
     Continuous,
 }
 
+/// The Model Exchange calls the integrator and the event iteration make, implemented by an FMI
+/// 2.0 [`crate::instance::Instance`] and an FMI 3.0 [`crate::instance3::Instance3`] made for Model Exchange: [`MeComponent`] is
+/// written once for both. The two standards' state machines agree on what is called in which
+/// mode here (FMI 2.0 section 3.2.3, FMI 3.0 section 3.2): after `ExitInitializationMode` the
+/// FMU is in Event Mode; the event iteration (`fmi2NewDiscreteStates`, `fmi3UpdateDiscreteStates`)
+/// ends with `EnterContinuousTimeMode`; `EnterEventMode` leaves Continuous-Time Mode. The
+/// associated names are the standard's, for the messages of failures the importer finds itself.
+pub trait MeCalls: Component {
+    /// The event iteration's function (`fmi2NewDiscreteStates`, `fmi3UpdateDiscreteStates`).
+    const UPDATE_DISCRETE_STATES: &'static str;
+    /// `fmi2GetContinuousStates`, `fmi3GetContinuousStates`.
+    const GET_CONTINUOUS_STATES: &'static str;
+    /// `fmi2GetDerivatives`, `fmi3GetContinuousStateDerivatives`.
+    const GET_DERIVATIVES: &'static str;
+    /// `fmi2CompletedIntegratorStep`, `fmi3CompletedIntegratorStep`.
+    const COMPLETED_INTEGRATOR_STEP: &'static str;
+    /// Enters Event Mode from Continuous-Time Mode.
+    fn enter_event_mode(&mut self) -> Called;
+    /// One call of the event iteration; fills `info`.
+    fn update_discrete_states(&mut self, info: &mut EventInfo) -> Called;
+    /// Enters Continuous-Time Mode from Event Mode.
+    fn enter_continuous_time_mode(&mut self) -> Called;
+    /// `CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint = true)`: whether the FMU asks
+    /// for Event Mode (a step event) and whether it asks to terminate.
+    fn completed_integrator_step(&mut self) -> Result<(bool, bool), Failed>;
+    /// `SetTime`.
+    fn set_time(&mut self, time: f64) -> Called;
+    /// `SetContinuousStates` with `x.len()` states.
+    fn set_continuous_states(&mut self, x: &[f64]) -> Called;
+    /// `GetContinuousStates` into `x`.
+    fn get_continuous_states(&mut self, x: &mut [f64]) -> Called;
+    /// The state derivatives into `dx`.
+    fn get_derivatives(&mut self, dx: &mut [f64]) -> Called;
+    /// `GetEventIndicators` into `z`.
+    fn get_event_indicators(&mut self, z: &mut [f64]) -> Called;
+    /// `GetNominalsOfContinuousStates` into `nominals`.
+    fn get_nominals(&mut self, nominals: &mut [f64]) -> Called;
+}
+
+/// A Model Exchange component of `fmu` (FMI 2.0 or 3.0) named `name`, integrated with
+/// `tolerances`.
+pub fn instantiate(
+    fmu: &Fmu,
+    name: &str,
+    logging_on: bool,
+    tolerances: Tolerances,
+) -> Result<Box<dyn Component>, Error> {
+    Ok(match fmu.fmi_version() {
+        FmiVersion::Fmi2 => {
+            let instance = fmu.instantiate_me(name, logging_on)?;
+            let n = (fmu.number_of_states(), fmu.number_of_event_indicators());
+            Box::new(MeComponent::new(instance, n, fmu, name, tolerances))
+        }
+        FmiVersion::Fmi3 => {
+            let mut instance = fmu.instantiate_me3(name, logging_on)?;
+            // FMI 3.0 gives the counts by function (callable once instantiated).
+            let n = instance
+                .numbers()
+                .map_err(|failed| fmu.instantiate_failure(failed.call, name))?;
+            Box::new(MeComponent::new(instance, n, fmu, name, tolerances))
+        }
+    })
+}
+
 /// A Model Exchange instance with its integrator: a component that steps like co-simulation.
 #[derive(Debug)]
-pub struct MeComponent {
-    instance: Instance,
+pub struct MeComponent<I: MeCalls> {
+    instance: I,
     name: String,
     nx: usize,
     completed_step_needed: bool,
@@ -170,8 +234,8 @@ enum Stop {
 /// need the instance mutably, hence the cells. A failed call or a non-finite derivative is kept
 /// in `failure` and the derivative set to NaN, which the solver rejects; the driver checks
 /// `failure` after every solver step.
-struct Rhs<'a> {
-    instance: RefCell<&'a mut Instance>,
+struct Rhs<'a, I> {
+    instance: RefCell<&'a mut I>,
     nx: usize,
     failure: RefCell<Option<Failure>>,
     evaluations: Cell<u64>,
@@ -188,7 +252,7 @@ enum Failure {
 trait Vector: State<f64> + AsRef<[f64]> + AsMut<[f64]> {}
 impl<Y: State<f64> + AsRef<[f64]> + AsMut<[f64]>> Vector for Y {}
 
-impl<Y: Vector> ODE<f64, Y> for Rhs<'_> {
+impl<Y: Vector, I: MeCalls> ODE<f64, Y> for Rhs<'_, I> {
     fn diff(&self, t: f64, y: &Y, dydt: &mut Y) {
         self.evaluations.set(self.evaluations.get() + 1);
         let dydt = dydt.as_mut();
@@ -302,17 +366,17 @@ impl Solver {
     }
 }
 
-impl MeComponent {
-    /// Instantiates `fmu` for Model Exchange as `name`, to be integrated with `tolerances`.
-    pub fn new(
+impl<I: MeCalls> MeComponent<I> {
+    /// The component of `instance`, an instance of `fmu` with `nx` states and `nz` event
+    /// indicators, named `name`, to be integrated with `tolerances`.
+    fn new(
+        instance: I,
+        (nx, nz): (usize, usize),
         fmu: &Fmu,
         name: &str,
-        logging_on: bool,
         tolerances: Tolerances,
-    ) -> Result<MeComponent, Error> {
-        let instance = fmu.instantiate_me(name, logging_on)?;
-        let (nx, nz) = (fmu.number_of_states(), fmu.number_of_event_indicators());
-        Ok(MeComponent {
+    ) -> MeComponent<I> {
+        MeComponent {
             instance,
             name: name.to_owned(),
             nx,
@@ -332,14 +396,14 @@ impl MeComponent {
             last_step: 0.0,
             counts: Counts::default(),
             solver: Solver::new(nx, &tolerances),
-        })
+        }
     }
 
     /// Enters Event Mode before inputs are set at a communication point, when the values differ
     /// from those held (compared bit for bit, so that a NaN held twice is no change).
     fn input_change<T: Copy>(
         mode: &mut Mode,
-        instance: &mut Instance,
+        instance: &mut I,
         held: &mut Vec<T>,
         values: &[T],
         same: impl Fn(&T, &T) -> bool,
@@ -364,10 +428,10 @@ impl MeComponent {
         let mut info = EventInfo::default();
         let mut calls = 0;
         loop {
-            self.instance.new_discrete_states(&mut info)?;
+            self.instance.update_discrete_states(&mut info)?;
             if info.terminate_simulation {
                 return Err(self.fail(
-                    "fmi2NewDiscreteStates",
+                    I::UPDATE_DISCRETE_STATES,
                     "terminateSimulation",
                     format!("the FMU asked to terminate the simulation at t = {t} s"),
                 ));
@@ -378,7 +442,7 @@ impl MeComponent {
             calls += 1;
             if calls >= MAX_EVENT_ITERATIONS {
                 return Err(self.fail(
-                    "fmi2NewDiscreteStates",
+                    I::UPDATE_DISCRETE_STATES,
                     "newDiscreteStatesNeeded without end",
                     format!(
                         "the event iteration at t = {t} s did not end after {MAX_EVENT_ITERATIONS} calls"
@@ -392,7 +456,7 @@ impl MeComponent {
             self.instance.get_continuous_states(&mut self.x)?;
             if let Some((i, x)) = self.x.iter().enumerate().find(|(_, x)| !x.is_finite()) {
                 let note = format!("state {i} = {x} at t = {t} s");
-                return Err(self.fail("fmi2GetContinuousStates", "a non-finite state", note));
+                return Err(self.fail(I::GET_CONTINUOUS_STATES, "a non-finite state", note));
             }
         }
         if initial || info.nominals_changed {
@@ -457,7 +521,7 @@ impl MeComponent {
             Some(Failure::Call(failed)) => return Err(failed),
             Some(Failure::NonFinite { index, value, t }) => {
                 return Err(self.fail(
-                    "fmi2GetDerivatives",
+                    I::GET_DERIVATIVES,
                     "a non-finite derivative",
                     format!("derivative {index} = {value} at t = {t} s"),
                 ));
@@ -472,7 +536,7 @@ impl MeComponent {
             }
             Err(DriveError::Terminate(t)) => {
                 return Err(self.fail(
-                    "fmi2CompletedIntegratorStep",
+                    I::COMPLETED_INTEGRATOR_STEP,
                     "terminateSimulation",
                     format!("the FMU asked to terminate the simulation at t = {t} s"),
                 ));
@@ -496,7 +560,7 @@ impl MeComponent {
     }
 }
 
-impl Component for MeComponent {
+impl<I: MeCalls> Component for MeComponent<I> {
     fn name(&self) -> &str {
         &self.name
     }
@@ -648,9 +712,9 @@ enum DriveError {
 /// at the time reached), checking the event indicators `z` (those at `t0` on entry, those at
 /// the time reached on return) after every accepted step. `reached` tells where it stopped.
 #[allow(clippy::too_many_arguments)]
-fn drive<Y: Vector>(
+fn drive<Y: Vector, I: MeCalls>(
     integrator: &mut Integrator<Y>,
-    rhs: &Rhs,
+    rhs: &Rhs<I>,
     t0: f64,
     t_stop: f64,
     x: &mut [f64],
@@ -695,7 +759,7 @@ fn drive<Y: Vector>(
         }
         let mut instance = rhs.instance.borrow_mut();
         let y_new = &solver.y().as_ref()[..nx];
-        evaluate(&mut instance, t_new, y_new, z_trial)?;
+        evaluate(&mut **instance, t_new, y_new, z_trial)?;
         if crossed(z, z_trial) {
             // Bisection on the interpolant: `lo` keeps the domains of `z`, `hi` has a change.
             let (mut lo, mut hi) = (t_prev, t_new);
@@ -706,7 +770,7 @@ fn drive<Y: Vector>(
                     break;
                 }
                 let y_mid = solver.interpolate(mid).map_err(|e| solver_error(e, mid))?;
-                evaluate(&mut instance, mid, &y_mid.as_ref()[..nx], z_trial)?;
+                evaluate(&mut **instance, mid, &y_mid.as_ref()[..nx], z_trial)?;
                 if crossed(z, z_trial) {
                     hi = mid;
                     x.copy_from_slice(&y_mid.as_ref()[..nx]);
@@ -714,9 +778,9 @@ fn drive<Y: Vector>(
                     lo = mid;
                 }
             }
-            evaluate(&mut instance, hi, x, z)?;
+            evaluate(&mut **instance, hi, x, z)?;
             if completed_step_needed {
-                completed(&mut instance, hi)?;
+                completed(&mut **instance, hi)?;
             }
             reached.time = hi;
             reached.event = Some(EventKind::State);
@@ -725,7 +789,7 @@ fn drive<Y: Vector>(
         x.copy_from_slice(y_new);
         z.copy_from_slice(z_trial);
         reached.time = t_new;
-        let step_event = completed_step_needed && completed(&mut instance, t_new)?;
+        let step_event = completed_step_needed && completed(&mut **instance, t_new)?;
         if step_event {
             reached.event = Some(EventKind::Step);
             return Ok(());
@@ -749,7 +813,12 @@ fn crossed(before: &[f64], after: &[f64]) -> bool {
 }
 
 /// Sets time `t` and states `y` in the FMU and reads its event indicators into `z`.
-fn evaluate(instance: &mut Instance, t: f64, y: &[f64], z: &mut [f64]) -> Result<(), DriveError> {
+fn evaluate<I: MeCalls>(
+    instance: &mut I,
+    t: f64,
+    y: &[f64],
+    z: &mut [f64],
+) -> Result<(), DriveError> {
     instance.set_time(t).map_err(DriveError::Fmi)?;
     if !y.is_empty() {
         instance.set_continuous_states(y).map_err(DriveError::Fmi)?;
@@ -761,7 +830,7 @@ fn evaluate(instance: &mut Instance, t: f64, y: &[f64], z: &mut [f64]) -> Result
 }
 
 /// `fmi2CompletedIntegratorStep` at `t`: whether the FMU asks for Event Mode.
-fn completed(instance: &mut Instance, t: f64) -> Result<bool, DriveError> {
+fn completed<I: MeCalls>(instance: &mut I, t: f64) -> Result<bool, DriveError> {
     match instance.completed_integrator_step() {
         Ok((_, true)) => Err(DriveError::Terminate(t)),
         Ok((enter, false)) => Ok(enter),
