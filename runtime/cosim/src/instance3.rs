@@ -370,23 +370,35 @@ impl crate::me::MeCalls for Instance3 {
             )
         })
     }
-}
 
-impl Instance3 {
-    /// `fmi3GetNumberOfContinuousStates` and `fmi3GetNumberOfEventIndicators`.
-    pub fn numbers(&mut self) -> Result<(usize, usize), Failed> {
-        let (mut nx, mut nz) = (0usize, 0usize);
-        // SAFETY: the out-pointers point at live locals; `instance` is live.
+    /// `fmi3GetNumberOfContinuousStates` and `fmi3GetNumberOfEventIndicators` (called in
+    /// Initialization Mode, which every reading of FMI 3.0 allows), compared with the model
+    /// description's counts.
+    fn check_numbers(&mut self, nx: usize, nz: usize) -> Called {
+        let (mut fmu_nx, mut fmu_nz) = (0usize, 0usize);
+        // SAFETY: the out-pointer points at a live local; `instance` is live.
         status("fmi3GetNumberOfContinuousStates", unsafe {
             self.binding
-                .fmi3GetNumberOfContinuousStates(self.instance, &mut nx)
+                .fmi3GetNumberOfContinuousStates(self.instance, &mut fmu_nx)
         })?;
         // SAFETY: as above.
         status("fmi3GetNumberOfEventIndicators", unsafe {
             self.binding
-                .fmi3GetNumberOfEventIndicators(self.instance, &mut nz)
+                .fmi3GetNumberOfEventIndicators(self.instance, &mut fmu_nz)
         })?;
-        Ok((nx, nz))
+        let differs = |call| {
+            Err(Failed {
+                call,
+                status: "a number other than the model description's",
+            })
+        };
+        if fmu_nx != nx {
+            return differs("fmi3GetNumberOfContinuousStates");
+        }
+        if fmu_nz != nz {
+            return differs("fmi3GetNumberOfEventIndicators");
+        }
+        Ok(())
     }
 }
 

@@ -462,19 +462,21 @@ impl Fmu {
         }
     }
 
-    /// Number of continuous states (the `<Derivatives>` of the `<ModelStructure>`).
+    /// Number of continuous states (the `<Derivatives>`, FMI 3.0 `<ContinuousStateDerivative>`s
+    /// of the `<ModelStructure>`).
     pub fn number_of_states(&self) -> usize {
         match self.model_description() {
             ModelDescription::Fmi2(md) => md.num_states(),
-            ModelDescription::Fmi3(_) => 0,
+            ModelDescription::Fmi3(md) => md.states,
         }
     }
 
-    /// `numberOfEventIndicators` (0 when absent).
+    /// `numberOfEventIndicators` (0 when absent; FMI 3.0: the `<EventIndicator>`s of the
+    /// `<ModelStructure>`).
     pub fn number_of_event_indicators(&self) -> usize {
         match self.model_description() {
             ModelDescription::Fmi2(md) => md.num_event_indicators(),
-            ModelDescription::Fmi3(_) => 0,
+            ModelDescription::Fmi3(md) => md.event_indicators,
         }
     }
 

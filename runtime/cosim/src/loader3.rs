@@ -32,6 +32,11 @@ pub struct Fmi3Description {
     pub default_experiment: Option<[Option<f64>; 4]>,
     /// Every attribute of `<CoSimulation>`, by name.
     pub co_simulation: Vec<(String, String)>,
+    /// Number of continuous states: the `<ContinuousStateDerivative>` elements of
+    /// `<ModelStructure>` (FMI 3.0, section 2.4.8).
+    pub states: usize,
+    /// Number of event indicators: the `<EventIndicator>` elements of `<ModelStructure>`.
+    pub event_indicators: usize,
 }
 
 impl Fmi3Description {
@@ -52,6 +57,11 @@ impl Fmi3Description {
         };
         let co_simulation =
             attributes(child(root, "CoSimulation").ok_or(FmuProblem::NoCoSimulation)?);
+        let count = |tag: &str| {
+            child(root, "ModelStructure").map_or(0, |ms| {
+                ms.children().filter(|n| n.has_tag_name(tag)).count()
+            })
+        };
         let default_experiment = child(root, "DefaultExperiment").map(|de| {
             ["startTime", "stopTime", "stepSize", "tolerance"]
                 .map(|name| de.attribute(name).and_then(|v| v.parse().ok()))
@@ -65,6 +75,8 @@ impl Fmi3Description {
             model_exchange: child(root, "ModelExchange").map(attributes),
             default_experiment,
             co_simulation,
+            states: count("ContinuousStateDerivative"),
+            event_indicators: count("EventIndicator"),
         })
     }
 

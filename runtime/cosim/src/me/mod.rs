@@ -171,6 +171,12 @@ pub trait MeCalls: Component {
     fn get_event_indicators(&mut self, z: &mut [f64]) -> Called;
     /// `GetNominalsOfContinuousStates` into `nominals`.
     fn get_nominals(&mut self, nominals: &mut [f64]) -> Called;
+    /// In Initialization Mode: fails when the FMU counts other than `nx` states and `nz` event
+    /// indicators (FMI 3.0 tells them by function; FMI 2.0 only in the model description).
+    fn check_numbers(&mut self, nx: usize, nz: usize) -> Called {
+        let _ = (nx, nz);
+        Ok(())
+    }
 }
 
 /// A Model Exchange component of `fmu` (FMI 2.0 or 3.0) named `name`, integrated with
@@ -182,19 +188,18 @@ pub fn instantiate(
     tolerances: Tolerances,
 ) -> Result<Box<dyn Component>, Error> {
     Ok(match fmu.fmi_version() {
-        FmiVersion::Fmi2 => {
-            let instance = fmu.instantiate_me(name, logging_on)?;
-            let n = (fmu.number_of_states(), fmu.number_of_event_indicators());
-            Box::new(MeComponent::new(instance, n, fmu, name, tolerances))
-        }
-        FmiVersion::Fmi3 => {
-            let mut instance = fmu.instantiate_me3(name, logging_on)?;
-            // FMI 3.0 gives the counts by function (callable once instantiated).
-            let n = instance
-                .numbers()
-                .map_err(|failed| fmu.instantiate_failure(failed.call, name))?;
-            Box::new(MeComponent::new(instance, n, fmu, name, tolerances))
-        }
+        FmiVersion::Fmi2 => Box::new(MeComponent::new(
+            fmu.instantiate_me(name, logging_on)?,
+            fmu,
+            name,
+            tolerances,
+        )),
+        FmiVersion::Fmi3 => Box::new(MeComponent::new(
+            fmu.instantiate_me3(name, logging_on)?,
+            fmu,
+            name,
+            tolerances,
+        )),
     })
 }
 
@@ -367,15 +372,10 @@ impl Solver {
 }
 
 impl<I: MeCalls> MeComponent<I> {
-    /// The component of `instance`, an instance of `fmu` with `nx` states and `nz` event
-    /// indicators, named `name`, to be integrated with `tolerances`.
-    fn new(
-        instance: I,
-        (nx, nz): (usize, usize),
-        fmu: &Fmu,
-        name: &str,
-        tolerances: Tolerances,
-    ) -> MeComponent<I> {
+    /// The component of `instance`, an instance of `fmu` named `name`, to be integrated with
+    /// `tolerances`.
+    fn new(instance: I, fmu: &Fmu, name: &str, tolerances: Tolerances) -> MeComponent<I> {
+        let (nx, nz) = (fmu.number_of_states(), fmu.number_of_event_indicators());
         MeComponent {
             instance,
             name: name.to_owned(),
@@ -616,8 +616,9 @@ impl<I: MeCalls> Component for MeComponent<I> {
         self.instance.get_boolean(vrs, values)
     }
 
-    /// `fmi2SetupExperiment` and `fmi2EnterInitializationMode`; the start time is the
-    /// component's time.
+    /// `fmi2SetupExperiment` and `fmi2EnterInitializationMode` (FMI 3.0:
+    /// `fmi3EnterInitializationMode`, then the FMU's numbers of states and event indicators
+    /// checked against the model description's); the start time is the component's time.
     fn enter_initialization(
         &mut self,
         tolerance: Option<f64>,
@@ -625,7 +626,8 @@ impl<I: MeCalls> Component for MeComponent<I> {
         stop: Option<f64>,
     ) -> Called {
         self.time = start;
-        self.instance.enter_initialization(tolerance, start, stop)
+        self.instance.enter_initialization(tolerance, start, stop)?;
+        self.instance.check_numbers(self.nx, self.z.len())
     }
 
     /// `fmi2ExitInitializationMode`, then the event iteration the FMU is left in (FMI 2.0: the
