@@ -352,3 +352,126 @@ fn paper_loop_with_the_plant_as_model_exchange_matches_co_simulation() {
         assert!(worst <= 1e-6, "max |y_ME - y_CS| = {worst:e} m");
     }
 }
+
+/// The paper's closed loop (examples/paper.toml, 20 s at h = 1e-4 s) with the plant as Model
+/// Exchange, once from the FMI 2.0 PamPlant.fmu and once from the FMI 3.0 one, whose libraries
+/// run the same model code: the same integrator (DOPRI5 at rtol 1e-10, atol 1e-12 x the
+/// nominals) and the same event logic on the same derivatives must give the same trajectories
+/// bit for bit, and the same counts. The FMI 3.0 run is repeated after `fmi3Reset` of the kept
+/// instances, which must repeat it bit for bit too.
+#[test]
+fn paper_loop_with_the_fmi3_plant_as_model_exchange_equals_fmi2_bit_for_bit() {
+    use fmi_cosim::instance::Interface;
+    use fmi_cosim::master::{Instances, System, load_fmus};
+    use fmi_cosim::record::MemoryRecorder;
+    use fmi_cosim::scenario::Scenario;
+
+    common::fmu_dir();
+    let path = common::workspace().join("examples/paper.toml");
+    let mut fmi2 = Scenario::from_file(&path).unwrap();
+    let plant = fmi2
+        .components
+        .iter_mut()
+        .find(|c| c.name == "plant")
+        .unwrap();
+    plant.interface = Some(Interface::ModelExchange);
+    plant.rtol = Some(1e-10);
+    plant.atol = Some(1e-12);
+    let mut fmi3 = fmi2.clone();
+    let plant3 = fmi3
+        .components
+        .iter_mut()
+        .find(|c| c.name == "plant")
+        .unwrap();
+    plant3.fmu = common::fmu3_dir().join("PamPlant.fmu");
+    let signals = ["plant.y", "plant.v", "plant.p", "controller.p_cmd"];
+    let run = |scenario: &Scenario, runs: usize| {
+        let fmus = load_fmus(scenario).unwrap();
+        let mut kept = Instances::default();
+        let mut out = Vec::new();
+        for _ in 0..runs {
+            let system = System::build(scenario, &path, fmus.as_slice()).unwrap();
+            let mut memory = MemoryRecorder::with_rows(system.recorded_rows() as usize);
+            let summary = system.run_reusing(&mut kept, &mut memory).unwrap();
+            let columns: Vec<Vec<f64>> = signals
+                .iter()
+                .map(|s| memory.column(s).unwrap().to_vec())
+                .collect();
+            out.push((columns, summary.model_exchange[0].1));
+        }
+        out
+    };
+    let (columns2, counts2) = run(&fmi2, 1).remove(0);
+    let runs3 = run(&fmi3, 2);
+    assert!(counts2.state_events > 0, "the loop reverses the velocity");
+    for (attempt, (columns3, counts3)) in runs3.iter().enumerate() {
+        for ((name, a), b) in signals.iter().zip(&columns2).zip(columns3) {
+            assert_eq!(a.len(), b.len());
+            let differing = a
+                .iter()
+                .zip(b)
+                .filter(|(x, y)| x.to_bits() != y.to_bits())
+                .count();
+            assert_eq!(
+                differing, 0,
+                "run {attempt}: {name} differs at {differing} points"
+            );
+        }
+        assert_eq!(counts2, *counts3, "run {attempt}: the counts differ");
+        println!(
+            "FMI 3.0 run {attempt}: {} rows bit for bit equal to FMI 2.0, {} state events, {} integrator steps",
+            columns3[0].len(),
+            counts3.state_events,
+            counts3.steps
+        );
+    }
+}
+
+/// An FMI 3.0 FMU declaring `<ModelExchange>` whose binary does not export one of its
+/// functions (`fmi3CompletedIntegratorStep` of PamPlant.fmu's library renamed in its dynamic
+/// symbol table, so that `dlsym` cannot find it) is refused at load with one line, exit code 2.
+#[test]
+fn fmi3_model_exchange_fmu_without_an_me_function_is_refused_at_load() {
+    const NAME: &[u8] = b"fmi3CompletedIntegratorStep\0";
+    const RENAMED: &[u8] = b"fmi3CompletedIntegratorStex\0";
+    let dir = tempfile::tempdir().unwrap();
+    let source = common::fmu3_dir().join("PamPlant.fmu");
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(&source).unwrap()).unwrap();
+    let mut entries = Vec::new();
+    let mut renamed = 0;
+    for i in 0..archive.len() {
+        let mut entry = archive.by_index(i).unwrap();
+        let mut data = Vec::new();
+        std::io::Read::read_to_end(&mut entry, &mut data).unwrap();
+        if entry.name().ends_with(".so") {
+            let mut at = 0;
+            while let Some(k) = data[at..].windows(NAME.len()).position(|w| w == NAME) {
+                data[at + k..at + k + NAME.len()].copy_from_slice(RENAMED);
+                at += k + NAME.len();
+                renamed += 1;
+            }
+        }
+        entries.push((entry.name().to_owned(), data));
+    }
+    assert!(renamed > 0, "the library names {NAME:?}");
+    let fmu = dir.path().join("PamPlant.fmu");
+    let borrowed: Vec<(&str, &[u8])> = entries
+        .iter()
+        .map(|(n, d)| (n.as_str(), d.as_slice()))
+        .collect();
+    common::write_zip(&fmu, &borrowed);
+    let toml = dir.path().join("plant.toml");
+    std::fs::write(
+        &toml,
+        "stop = 0.01\nstep = 0.001\n\n[[component]]\nname = \"plant\"\nfmu = \"PamPlant.fmu\"\ninterface = \"me\"\n",
+    )
+    .unwrap();
+    let line = one_line_error(&toml, 2);
+    assert_eq!(
+        line,
+        format!(
+            "error: {}: the binary does not export fmi3CompletedIntegratorStep",
+            fmu.display()
+        )
+    );
+}
