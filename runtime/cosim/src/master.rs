@@ -280,6 +280,24 @@ impl<'f> System<'f> {
         self.steps
     }
 
+    /// The get, set and step calls [`System::run`] makes at a communication step that is not
+    /// recorded, read off the system's structure: per component, one `get` per variable type it
+    /// is read in, one `set` per type of its inputs, one `doStep`. Calls a component makes on
+    /// its own (the Event Mode calls of an FMI 3.0 controller, a Model Exchange integrator's)
+    /// are not counted.
+    pub fn calls_per_step(&self) -> u64 {
+        let groups = |b: &Buffers| {
+            [&b.real_vr, &b.int_vr, &b.bool_vr]
+                .into_iter()
+                .filter(|v| !v.is_empty())
+                .count() as u64
+        };
+        self.comps
+            .iter()
+            .map(|c| groups(&c.reads) + groups(&c.inputs) + 1)
+            .sum()
+    }
+
     /// Number of rows a complete run records.
     pub fn recorded_rows(&self) -> u64 {
         self.steps / self.record_every

@@ -14,6 +14,13 @@
 //! of the targets are taken on the stepping, the cost per communication step that long runs and
 //! sweeps pay. Every figure is the median of `repeat` runs; the in-process kinds alternate round
 //! by round after a warm-up round, and fmpy runs last in its own process.
+//!
+//! Per step, the table also divides the stepping by the FMI calls (get, set, doStep) the master
+//! makes at a step, counted from the system ([`System::calls_per_step`]) and, for fmpy, by the
+//! script at run time. The master's own overhead is timed on a loop of two instances of the C
+//! test FMU `Decay` (see [`build_decay`]), whose model costs next to nothing, through pamsim
+//! and through fmpy. `--instructions` counts instructions per step under callgrind
+//! ([`instructions_per_step`]).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -32,7 +39,7 @@ use crate::compare::BUILT_IN;
 use crate::compare::{self, CONTROLLERS, METRIC_FROM, STEP};
 use fmi_cosim::error::Error;
 use fmi_cosim::loader::Fmu;
-use fmi_cosim::master::System;
+use fmi_cosim::master::{System, load_fmus};
 use fmi_cosim::record::{CsvRecorder, MemoryRecorder};
 use fmi_cosim::scenario::{Scenario, Value};
 
@@ -86,12 +93,14 @@ pub enum BenchError {
     },
     /// Two ways of running a loop ended apart: the timings would compare different work.
     #[error(
-        "{controller} loop: {what} differs between direct ({direct:e}) and {master} ({other:e}), \
-         |difference| = {:e} > {AGREEMENT:e}", (direct - other).abs()
+        "{controller} loop: {what} differs between {reference} ({direct:e}) and {master} \
+         ({other:e}), |difference| = {:e} > {AGREEMENT:e}", (direct - other).abs()
     )]
     Disagree {
         /// Controller display name.
         controller: &'static str,
+        /// The way compared against: `direct`, or `pamsim`.
+        reference: &'static str,
         /// The quantity compared.
         what: &'static str,
         /// `pamsim` or `fmpy`.
@@ -101,11 +110,13 @@ pub enum BenchError {
         /// The master's value [m].
         other: f64,
     },
-    /// The pamsim run recorded no `plant.y`.
-    #[error("{controller} loop: pamsim recorded no plant.y")]
+    /// The pamsim run recorded no `column`.
+    #[error("{controller} loop: pamsim recorded no {column}")]
     NoRecording {
         /// Controller display name.
         controller: &'static str,
+        /// The recorded variable looked for.
+        column: &'static str,
     },
     /// The Python interpreter could not be started.
     #[error("fmpy benchmark: cannot run {}: {source} (run bash tests/setup.sh, or pass --no-fmpy)", python.display())]
@@ -158,6 +169,9 @@ pub struct Options {
     pub repeat: usize,
     /// The fmpy side, or `None` to skip it.
     pub fmpy: Option<FmpyRunner>,
+    /// Folder with `decay.c` and `decay.xml` for the master-overhead loop (the test suite's
+    /// `runtime/cosim/tests/data`), or `None` to skip that loop.
+    pub decay_dir: Option<PathBuf>,
 }
 
 /// Durations of repeated runs of one measurement.
@@ -187,6 +201,8 @@ pub struct Way {
     pub y_final: f64,
     /// Max of `|y_ref - y|` from 0.5 s on [m] (not measured by fmpy: NaN).
     pub max_error: f64,
+    /// FMI calls (get, set, doStep) the master makes per step, where counted.
+    pub calls_per_step: Option<u64>,
 }
 
 impl Way {
@@ -233,6 +249,23 @@ pub struct Report {
     pub plant: Timing,
     /// LMI synthesis of the four subsystems (the default design).
     pub synthesis: Timing,
+    /// Two `Decay` FMUs in a loop, the master's own overhead, or why it was not run.
+    pub master_loop: Result<MasterLoop, String>,
+    /// Instructions per step of the NDOTS loop through pamsim, or why they were not counted;
+    /// `None` when not asked for (set by the caller, see [`instructions_per_step`]).
+    pub instructions: Option<String>,
+}
+
+/// Two instances of the C test FMU `Decay`, `a.x -> b.u`, over the benchmark's model time:
+/// what a master costs per step when the models cost nothing. (Not `b.x -> a.u` as well:
+/// `Decay`'s output `y = 3 u` gives it direct feedthrough, and pamsim orders components, not
+/// variables, so it refuses that loop as algebraic.)
+#[derive(Debug, Clone)]
+pub struct MasterLoop {
+    /// Through pamsim; `y_final` is `b.x` at the end.
+    pub pamsim: Way,
+    /// Through fmpy's `FMU2Slave`, when run.
+    pub fmpy: Option<Way>,
 }
 
 /// One communication step of a controller called in-process: the command at the sampled
@@ -413,15 +446,25 @@ fn run_pamsim(
     system: &System,
     controller: &'static str,
 ) -> Result<(Duration, f64, f64), BenchError> {
+    run_recording(system, controller, "plant.y")
+}
+
+/// Runs `system` into memory: its duration, the final value of `column` and the first
+/// metric's max (NaN without metrics).
+fn run_recording(
+    system: &System,
+    controller: &'static str,
+    column: &'static str,
+) -> Result<(Duration, f64, f64), BenchError> {
     let rows = usize::try_from(system.recorded_rows()).unwrap_or(0);
     let mut rec = MemoryRecorder::with_rows(rows);
     let began = Instant::now();
     let summary = system.run(&mut rec)?;
     let elapsed = began.elapsed();
     let y = rec
-        .column("plant.y")
+        .column(column)
         .and_then(|c| c.last().copied())
-        .ok_or(BenchError::NoRecording { controller })?;
+        .ok_or(BenchError::NoRecording { controller, column })?;
     let max = summary.metrics.first().map_or(f64::NAN, |m| m.max);
     Ok((elapsed, y, max))
 }
@@ -433,12 +476,25 @@ fn agree(
     direct: f64,
     other: f64,
 ) -> Result<(), BenchError> {
+    agree_ways(controller, "direct", master, what, direct, other)
+}
+
+/// `reference` and `master` end within [`AGREEMENT`].
+fn agree_ways(
+    controller: &'static str,
+    reference: &'static str,
+    master: &'static str,
+    what: &'static str,
+    direct: f64,
+    other: f64,
+) -> Result<(), BenchError> {
     // Also refuses NaN on either side.
     if (direct - other).abs() <= AGREEMENT {
         Ok(())
     } else {
         Err(BenchError::Disagree {
             controller,
+            reference,
             what,
             master,
             direct,
@@ -447,34 +503,44 @@ fn agree(
     }
 }
 
-/// The result `tests/bench_fmpy.py` prints.
+/// The result `tests/bench_fmpy.py` prints (the `loop_` keys with `--loop-dir`).
 #[derive(Debug, Deserialize)]
 struct FmpyOutput {
     steps: u64,
     total: Vec<f64>,
     setup: Vec<f64>,
     y_final: f64,
+    calls_per_step: u64,
+    loop_total: Option<Vec<f64>>,
+    loop_setup: Option<Vec<f64>>,
+    loop_x_final: Option<f64>,
+    loop_calls_per_step: Option<u64>,
 }
 
+/// The fmpy NDOTS loop and, with `loop_dir` (the unpacked `Decay` FMU), the two-FMU loop.
 fn run_fmpy(
     runner: &FmpyRunner,
     options: &Options,
     steps: u64,
     repeat: usize,
-) -> Result<Way, BenchError> {
-    let output = std::process::Command::new(&runner.python)
+    loop_dir: Option<&Path>,
+) -> Result<(Way, Option<Way>), BenchError> {
+    let mut command = std::process::Command::new(&runner.python);
+    command
         .arg(&runner.script)
         .arg("--fmu-dir")
         .arg(&options.fmu_dir)
         .arg("--stop")
         .arg(options.stop.to_string())
         .arg("--repeat")
-        .arg(repeat.to_string())
-        .output()
-        .map_err(|source| BenchError::FmpyStart {
-            python: runner.python.clone(),
-            source,
-        })?;
+        .arg(repeat.to_string());
+    if let Some(dir) = loop_dir {
+        command.arg("--loop-dir").arg(dir);
+    }
+    let output = command.output().map_err(|source| BenchError::FmpyStart {
+        python: runner.python.clone(),
+        source,
+    })?;
     let failed = |reason: String| BenchError::Fmpy {
         script: runner.script.clone(),
         reason,
@@ -507,13 +573,90 @@ fn run_fmpy(
             .collect::<Result<_, _>>()?;
         Ok(Timing { runs })
     };
-    Ok(Way {
+    let ndots = Way {
         whole: timing(&out.total)?,
         setup: timing(&out.setup)?,
         y_final: out.y_final,
         max_error: f64::NAN,
-    })
+        calls_per_step: Some(out.calls_per_step),
+    };
+    let master_loop = match (loop_dir, out.loop_total, out.loop_setup, out.loop_x_final) {
+        (None, ..) => None,
+        (Some(_), Some(total), Some(setup), Some(x)) if total.len() == setup.len() => Some(Way {
+            whole: timing(&total)?,
+            setup: timing(&setup)?,
+            y_final: x,
+            max_error: f64::NAN,
+            calls_per_step: out.loop_calls_per_step,
+        }),
+        (Some(_), ..) => {
+            return Err(failed(
+                "no complete loop_total, loop_setup and loop_x_final for --loop-dir".into(),
+            ));
+        }
+    };
+    Ok((ndots, master_loop))
 }
+
+/// Builds the C test FMU `Decay` as an unpacked FMU in `into` from `decay.c` and `decay.xml`
+/// in `source_dir`, with the C compiler `cc` on PATH; the reason when it cannot.
+///
+/// The FMU is compiled at run time rather than shipped or built by cargo: it is a test asset
+/// of the repository (the one `runtime/cosim/tests` compiles), a binary in the repository would
+/// be one more artefact to keep in step with its source, and a build script would make every
+/// build of pamsim need a C compiler for one row of the benchmark. A user without the checkout
+/// or without `cc` gets the rest of the table and one line saying why the row is missing.
+pub fn build_decay(source_dir: &Path, into: &Path) -> Result<PathBuf, String> {
+    let source = source_dir.join("decay.c");
+    let xml = source_dir.join("decay.xml");
+    if !source.is_file() || !xml.is_file() {
+        return Err(format!(
+            "no decay.c and decay.xml in {}",
+            source_dir.display()
+        ));
+    }
+    let fmu = into.join("Decay");
+    let binaries = fmu.join("binaries/linux64");
+    std::fs::create_dir_all(&binaries)
+        .and_then(|()| std::fs::copy(&xml, fmu.join("modelDescription.xml")))
+        .map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let output = std::process::Command::new("cc")
+        .args(["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-o"])
+        .arg(binaries.join("Decay.so"))
+        .arg(&source)
+        .output()
+        .map_err(|e| format!("cannot run cc: {e}"))?;
+    if !output.status.success() {
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        return Err(format!(
+            "cc {}: {}: {}",
+            source.display(),
+            output.status,
+            stderr.lines().next().unwrap_or("")
+        ));
+    }
+    Ok(fmu)
+}
+
+/// The master-overhead scenario of the unpacked `Decay` FMU `fmu` over `stop`.
+fn master_loop_scenario(fmu: &Path, stop: f64) -> Result<Scenario, Error> {
+    let steps = (stop / STEP).round() as u64;
+    let text = format!(
+        "start = 0.0\nstop = {stop:?}\nstep = {STEP:?}\nrecord_every = {every}\n\
+         record = [\"b.x\"]\n\
+         [[component]]\nname = \"a\"\nfmu = {path:?}\n\
+         [[component]]\nname = \"b\"\nfmu = {path:?}\n\
+         [[connection]]\nfrom = \"a.x\"\nto = \"b.u\"\n",
+        every = steps.max(1),
+        path = fmu.display().to_string(),
+    );
+    let origin = Path::new("<bench master loop>");
+    Scenario::parse(&text, origin, fmu.parent().unwrap_or(fmu))
+}
+
+/// Column and display name of the master-overhead loop.
+const MASTER_LOOP: &str = "two Decay FMUs, a.x -> b.u";
+const MASTER_LOOP_PROBE: &str = "b.x";
 
 /// Runs every measurement; `progress` receives one line per stage.
 pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, BenchError> {
@@ -566,6 +709,28 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
     )?;
     let scratch = tempfile::tempdir().map_err(|e| Error::io(std::env::temp_dir(), e))?;
     let csv_path = scratch.path().join("bench.csv");
+    let decay = match &options.decay_dir {
+        Some(d) => build_decay(d, scratch.path()),
+        None => Err("not asked for".to_owned()),
+    };
+    let loop_fmus = match &decay {
+        Ok(fmu) => load_fmus(&master_loop_scenario(fmu, options.stop)?)?,
+        Err(_) => Vec::new(),
+    };
+    let loop_systems = match &decay {
+        Ok(fmu) => {
+            let origin = Path::new("<bench master loop>");
+            let mut s = master_loop_scenario(fmu, options.stop)?;
+            let full = System::build(&s, origin, loop_fmus.as_slice())?;
+            s.stop = STEP;
+            Some((full, System::build(&s, origin, loop_fmus.as_slice())?))
+        }
+        Err(_) => None,
+    };
+    let mut master_loop = Way {
+        calls_per_step: loop_systems.as_ref().map(|(full, _)| full.calls_per_step()),
+        ..Way::default()
+    };
 
     let design_error = |controller| move |source| BenchError::Design { controller, source };
     let mut commands = Vec::with_capacity(usize::try_from(steps).unwrap_or(0));
@@ -576,13 +741,17 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         .map(|l| LoopBench {
             controller: l.controller,
             direct: Way::default(),
-            pamsim: Way::default(),
+            pamsim: Way {
+                calls_per_step: Some(l.full.calls_per_step()),
+                ..Way::default()
+            },
             pamsim3: loops3.as_ref().map(|_| Way::default()),
             fmpy: None,
             pamsim_me: None,
         })
         .collect();
     let mut csv = Timing::default();
+    let mut fmpy_master_loop = None;
     let mut plant = Timing::default();
     let mut synthesis = Timing::default();
     // Round 0 warms caches and page tables and is not counted.
@@ -597,6 +766,15 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         if let Some(me) = &me_loop {
             time_model_exchange(me, &mut results, counted)?;
         }
+        if let Some((full, one_step)) = &loop_systems {
+            let (setup, _, _) = run_recording(one_step, MASTER_LOOP, MASTER_LOOP_PROBE)?;
+            let (whole, x, _) = run_recording(full, MASTER_LOOP, MASTER_LOOP_PROBE)?;
+            if counted {
+                master_loop.whole.runs.push(whole);
+                master_loop.setup.runs.push(setup);
+            }
+            master_loop.y_final = x;
+        }
         let (elapsed, plant_elapsed, synthesis_elapsed) =
             time_others(&csv_system, &csv_path, &commands)?;
         if counted {
@@ -608,7 +786,20 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
 
     if let Some(runner) = &options.fmpy {
         progress(&format!("bench: fmpy, {repeat} runs of each kind"));
-        let way = run_fmpy(runner, options, steps, repeat)?;
+        let loop_dir = decay.as_deref().ok();
+        let (way, fmpy_loop) = run_fmpy(runner, options, steps, repeat, loop_dir)?;
+        if let Some(f) = &fmpy_loop {
+            // The same arithmetic in the same order: the same final state.
+            agree_ways(
+                MASTER_LOOP,
+                "pamsim",
+                "fmpy",
+                "final b.x",
+                master_loop.y_final,
+                f.y_final,
+            )?;
+        }
+        fmpy_master_loop = fmpy_loop;
         if let Some(ndots) = results.iter_mut().find(|l| l.controller == "NDOTS") {
             agree(
                 "NDOTS",
@@ -629,6 +820,14 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         csv_rows: csv_system.recorded_rows(),
         plant,
         synthesis,
+        master_loop: match decay {
+            Ok(_) => Ok(MasterLoop {
+                pamsim: master_loop,
+                fmpy: fmpy_master_loop,
+            }),
+            Err(reason) => Err(reason),
+        },
+        instructions: None,
     })
 }
 
@@ -704,6 +903,7 @@ fn time_model_exchange(
     if (y - result.pamsim.y_final).abs() > ME_AGREEMENT {
         return Err(BenchError::Disagree {
             controller: me.controller,
+            reference: "pamsim",
             what: "final y [m]",
             master: "pamsim, the plant as Model Exchange",
             direct: result.pamsim.y_final,
@@ -839,20 +1039,27 @@ fn ms(d: Duration) -> String {
 /// The report as Markdown tables: times, ratios, targets.
 pub fn table(report: &Report) -> String {
     let steps = report.steps as f64;
-    let per_step = |d: Duration| format!("{:.3} µs", d.as_secs_f64() * 1e6 / steps);
+    let ns_per_step = |d: Duration| d.as_secs_f64() * 1e9 / steps;
+    let per_step = |d: Duration| format!("{:.1} ns", ns_per_step(d));
+    // FMI calls per step and the stepping's share of each, where the calls were counted.
+    let per_call = |w: &Way| match w.calls_per_step {
+        Some(c) if c > 0 => format!("{c} | {:.1} ns", ns_per_step(w.stepping()) / c as f64),
+        _ => " | ".to_owned(),
+    };
     let mut s = String::new();
     let _ = writeln!(
         s,
         "Closed loops of {} s at h = {STEP:e} s ({} steps), medians of {} run(s); setup = the \
          controller design (direct) or a run of one step (instantiation, initialization, LMI \
-         synthesis); stepping = whole - setup.\n",
+         synthesis); stepping = whole - setup; per step and per FMI call (get, set, doStep the \
+         master calls; not counted for FMI 3.0 Event Mode nor Model Exchange) of the stepping.\n",
         report.stop, report.steps, report.repeat
     );
     let _ = writeln!(
         s,
-        "| loop | way | whole run | setup | stepping | per step |"
+        "| loop | way | whole run | setup | stepping | per step | FMI calls / step | per FMI call |"
     );
-    let _ = writeln!(s, "| --- | --- | ---: | ---: | ---: | ---: |");
+    let _ = writeln!(s, "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |");
     for l in report.loops.iter().rev() {
         let ways = [
             ("direct", Some(&l.direct)),
@@ -865,20 +1072,40 @@ pub fn table(report: &Report) -> String {
             if let Some(w) = way {
                 let _ = writeln!(
                     s,
-                    "| {} | {name} | {} | {} | {} | {} |",
+                    "| {} | {name} | {} | {} | {} | {} | {} |",
                     l.controller,
                     ms(w.whole.median()),
                     ms(w.setup.median()),
                     ms(w.stepping()),
-                    per_step(w.stepping())
+                    per_step(w.stepping()),
+                    per_call(w)
                 );
             }
         }
     }
+    let mut skipped = None;
+    match &report.master_loop {
+        Ok(m) => {
+            for (name, way) in [("pamsim", Some(&m.pamsim)), ("fmpy", m.fmpy.as_ref())] {
+                if let Some(w) = way {
+                    let _ = writeln!(
+                        s,
+                        "| {MASTER_LOOP} (master overhead) | {name} | {} | {} | {} | {} | {} |",
+                        ms(w.whole.median()),
+                        ms(w.setup.median()),
+                        ms(w.stepping()),
+                        per_step(w.stepping()),
+                        per_call(w)
+                    );
+                }
+            }
+        }
+        Err(reason) => skipped = Some(reason),
+    }
     let csv = report.csv.median();
     let _ = writeln!(
         s,
-        "| NDOTS, CSV every {}th step ({} rows) | pamsim | {} | | | {} |",
+        "| NDOTS, CSV every {}th step ({} rows) | pamsim | {} | | | {} | | |",
         compare::RECORD_EVERY,
         report.csv_rows,
         ms(csv),
@@ -887,16 +1114,22 @@ pub fn table(report: &Report) -> String {
     let plant = report.plant.median();
     let _ = writeln!(
         s,
-        "| plant alone (NDOTS commands) | direct | {} | | {} | {:.1} ns |",
+        "| plant alone (NDOTS commands) | direct | {} | | {} | {} | | |",
         ms(plant),
         ms(plant),
-        plant.as_secs_f64() * 1e9 / steps
+        per_step(plant)
     );
     let _ = writeln!(
         s,
-        "| LMI synthesis, 4 subsystems | direct | {} | | | |",
+        "| LMI synthesis, 4 subsystems | direct | {} | | | | | |",
         ms(report.synthesis.median())
     );
+    if let Some(reason) = skipped {
+        let _ = writeln!(s, "\nNo {MASTER_LOOP} (master overhead): {reason}.");
+    }
+    if let Some(i) = &report.instructions {
+        let _ = writeln!(s, "\nInstructions per step: {i}.");
+    }
 
     ratios(&mut s, report);
     target_table(&mut s, report);
@@ -943,6 +1176,18 @@ fn ratios(s: &mut String, report: &Report) {
                 ratio(me.stepping(), l.pamsim.stepping())
             );
         }
+    }
+    if let Ok(MasterLoop {
+        pamsim,
+        fmpy: Some(f),
+    }) = &report.master_loop
+    {
+        let _ = writeln!(
+            s,
+            "| {MASTER_LOOP} fmpy / pamsim | {:.0} | {:.0} |",
+            ratio(f.whole.median(), pamsim.whole.median()),
+            ratio(f.stepping(), pamsim.stepping())
+        );
     }
 }
 
@@ -1006,6 +1251,18 @@ fn agreement(s: &mut String, report: &Report) {
             ": largest difference {largest:e} m (bound {AGREEMENT:e} m)."
         )
     };
+    if let Ok(MasterLoop {
+        fmpy: Some(f),
+        pamsim,
+    }) = &report.master_loop
+    {
+        let _ = writeln!(
+            s,
+            "pamsim and fmpy end {MASTER_LOOP} at the same {MASTER_LOOP_PROBE}: difference \
+             {:e} (bound {AGREEMENT:e}).",
+            (f.y_final - pamsim.y_final).abs()
+        );
+    }
 }
 
 /// The workspace this executable runs in or was built in (the folder holding `fmu/pack`), for
@@ -1020,4 +1277,113 @@ pub fn workspace_root() -> Option<PathBuf> {
             .ok()
             .and_then(|exe| exe.ancestors().find(|d| is_root(d)).map(Path::to_path_buf))
     })
+}
+
+/// Model times [s] of the two short runs whose instruction counts are subtracted: start-up
+/// (loading, instantiation, the LMI synthesis) is the same in both and cancels.
+const INSTRUCTION_RUNS: [f64; 2] = [1.0, 2.0];
+
+/// Instructions per step of the built-in NDOTS scenario through pamsim (`pamsim run --stop T`
+/// of the executable `pamsim`, FMUs from `fmu_dir`), as a sentence: the count of a run of
+/// [`INSTRUCTION_RUNS`]`[1]` minus that of [`INSTRUCTION_RUNS`]`[0]`, divided by the steps
+/// between. Counted by `perf stat -e instructions` where the machine's counters work, else by
+/// `valgrind --tool=callgrind` when it is on PATH (some 50 times slower than a native run);
+/// otherwise the sentence says neither is available.
+pub fn instructions_per_step(pamsim: &Path, fmu_dir: &Path) -> String {
+    let steps = ((INSTRUCTION_RUNS[1] - INSTRUCTION_RUNS[0]) / STEP).round();
+    let count = |tool: Counter| -> Result<Vec<f64>, String> {
+        INSTRUCTION_RUNS
+            .iter()
+            .map(|stop| count_instructions(tool, pamsim, fmu_dir, *stop))
+            .collect()
+    };
+    let mut why = Vec::new();
+    for tool in [Counter::Perf, Counter::Callgrind] {
+        match count(tool) {
+            Ok(c) => {
+                return format!(
+                    "{:.0} (NDOTS through pamsim, {} of {} s minus {} s, / {steps} steps)",
+                    (c[1] - c[0]) / steps,
+                    tool.name(),
+                    INSTRUCTION_RUNS[1],
+                    INSTRUCTION_RUNS[0]
+                );
+            }
+            Err(e) => why.push(format!("{}: {e}", tool.name())),
+        }
+    }
+    format!("unavailable ({})", why.join("; "))
+}
+
+/// How instructions are counted.
+#[derive(Debug, Clone, Copy)]
+enum Counter {
+    Perf,
+    Callgrind,
+}
+
+impl Counter {
+    fn name(self) -> &'static str {
+        match self {
+            Counter::Perf => "perf stat",
+            Counter::Callgrind => "callgrind",
+        }
+    }
+}
+
+/// Instructions of one `pamsim run --stop stop` under `tool`.
+fn count_instructions(
+    tool: Counter,
+    pamsim: &Path,
+    fmu_dir: &Path,
+    stop: f64,
+) -> Result<f64, String> {
+    let scratch = tempfile::tempdir().map_err(|e| e.to_string())?;
+    // The run starts in the scratch folder (callgrind writes there): an absolute FMU folder.
+    let fmu_dir =
+        std::path::absolute(fmu_dir).map_err(|e| format!("{}: {e}", fmu_dir.display()))?;
+    let mut command = match tool {
+        Counter::Perf => {
+            let mut c = std::process::Command::new("perf");
+            c.args(["stat", "-x,", "-e", "instructions", "--"]);
+            c
+        }
+        Counter::Callgrind => {
+            let mut c = std::process::Command::new("valgrind");
+            c.arg("--tool=callgrind").arg(format!(
+                "--callgrind-out-file={}",
+                scratch.path().join("callgrind.out").display()
+            ));
+            c
+        }
+    };
+    let output = command
+        .arg(pamsim)
+        .arg("run")
+        .arg("--fmu-dir")
+        .arg(fmu_dir)
+        .arg("--stop")
+        .arg(stop.to_string())
+        .current_dir(scratch.path())
+        .output()
+        .map_err(|e| format!("cannot start: {e}"))?;
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    if !output.status.success() {
+        let last = stderr.lines().rev().find(|l| !l.trim().is_empty());
+        return Err(format!("{}: {}", output.status, last.unwrap_or("")));
+    }
+    let parsed = match tool {
+        // CSV: value,unit,event,...; "<not supported>" where the counters do not work.
+        Counter::Perf => stderr
+            .lines()
+            .find(|l| l.contains("instructions"))
+            .and_then(|l| l.split(',').next())
+            .and_then(|v| v.trim().parse::<f64>().ok()),
+        // "==pid== Collected : N"
+        Counter::Callgrind => stderr
+            .lines()
+            .find_map(|l| l.split_once("Collected :"))
+            .and_then(|(_, v)| v.trim().parse::<f64>().ok()),
+    };
+    parsed.ok_or_else(|| "no instruction count in its output".to_owned())
 }

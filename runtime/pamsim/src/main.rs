@@ -258,6 +258,10 @@ enum Command {
         /// Folder with the five FMI 3.0 FMUs timed beside them (default: target/fmu3).
         #[arg(long, value_name = "DIR")]
         fmu3_dir: Option<PathBuf>,
+        /// Also count instructions per step of NDOTS through pamsim (perf stat, else callgrind:
+        /// some seconds more).
+        #[arg(long)]
+        instructions: bool,
     },
     /// Monte Carlo sweep of a scenario over drawn parameters and controllers, on all cores.
     #[command(after_help = SWEEP_EXAMPLES)]
@@ -313,7 +317,18 @@ fn main() -> ExitCode {
             python,
             fmu_dir,
             fmu3_dir,
-        } => return bench_command(repeat, quick, no_fmpy, python, fmu_dir, fmu3_dir),
+            instructions,
+        } => {
+            return bench_command(
+                repeat,
+                quick,
+                no_fmpy,
+                python,
+                fmu_dir,
+                fmu3_dir,
+                instructions,
+            );
+        }
         command => command,
     };
     let outcome = std::panic::catch_unwind(|| execute(command));
@@ -369,6 +384,7 @@ fn bench_command(
     python: Option<PathBuf>,
     fmu_dir: Option<PathBuf>,
     fmu3_dir: Option<PathBuf>,
+    instructions: bool,
 ) -> ExitCode {
     let outcome = std::panic::catch_unwind(|| {
         let fmu_dir = fmu_folder(fmu_dir, &compare::FMU_FILES, compare::packed_folder(2))?;
@@ -393,10 +409,23 @@ fn bench_command(
             },
             repeat: repeat.map_or(if quick { 1 } else { 3 }, usize::from),
             fmpy,
+            // The C test FMU of the checkout, compiled at run time (see bench::build_decay).
+            decay_dir: Some(
+                root.as_deref()
+                    .unwrap_or(Path::new("."))
+                    .join("runtime/cosim/tests/data"),
+            ),
         };
-        let report = bench::run(&options, &mut |line| {
+        let mut report = bench::run(&options, &mut |line| {
             let _ = writeln!(std::io::stderr(), "{line}");
         })?;
+        if instructions {
+            let _ = writeln!(std::io::stderr(), "bench: counting instructions");
+            report.instructions = Some(match std::env::current_exe() {
+                Ok(exe) => bench::instructions_per_step(&exe, &options.fmu_dir),
+                Err(e) => format!("unavailable (no path to pamsim: {e})"),
+            });
+        }
         say_raw!("{}", bench::table(&report));
         Ok::<(), bench::BenchError>(())
     });

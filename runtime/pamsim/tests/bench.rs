@@ -19,6 +19,7 @@ fn quick(fmpy: Option<FmpyRunner>) -> bench::Report {
         stop: QUICK_STOP,
         repeat: 1,
         fmpy,
+        decay_dir: Some(workspace().join("runtime/cosim/tests/data")),
     };
     bench::run(&options, &mut |_| {}).expect("the benchmark runs and its ways agree")
 }
@@ -88,6 +89,12 @@ fn direct_and_pamsim_agree_on_every_loop() {
         );
         assert_eq!(p3.whole.runs.len(), 1);
     }
+    // The Decay chain ran through pamsim: b starts at x0 = 1 and is fed a.x > 0, so forward
+    // Euler at k h = 2e-4 keeps it positive (decay.xml's defaults, decay.c's step).
+    let chain = report.master_loop.as_ref().expect("cc builds decay.c");
+    assert!(chain.pamsim.y_final > 0.0 && chain.pamsim.y_final < 1.0);
+    assert_eq!(chain.pamsim.whole.runs.len(), 1);
+    assert!(chain.fmpy.is_none());
     // The targets are stated for 20 s loops: a quick run reports them without a verdict.
     let targets = bench::targets(&report);
     assert_eq!(targets.len(), 5);
@@ -109,14 +116,36 @@ fn fmpy_ends_where_direct_ends() {
     let fmpy = ndots.fmpy.as_ref().expect("fmpy was run");
     assert!((fmpy.y_final - ndots.direct.y_final).abs() <= AGREEMENT);
     assert_eq!(fmpy.whole.runs.len(), 1);
+    // The two-Decay chain: fmpy's loop makes the calls pamsim makes, counted two ways (fmpy's
+    // by wrapping FMU2Slave at run time, pamsim's from its system), and ends on the same state.
+    let chain = report
+        .master_loop
+        .as_ref()
+        .expect("the Decay chain was run");
+    let fmpy_chain = chain.fmpy.as_ref().expect("fmpy ran the Decay chain");
+    assert_eq!(fmpy_chain.calls_per_step, chain.pamsim.calls_per_step);
+    assert!((fmpy_chain.y_final - chain.pamsim.y_final).abs() <= AGREEMENT);
+    assert_eq!(fmpy_chain.whole.runs.len(), 1);
+    assert!(fmpy.calls_per_step.is_some_and(|c| c > 0));
 }
 
 #[test]
 fn command_prints_the_table() {
     let dir = fmu_dir().to_str().expect("a UTF-8 path").to_owned();
-    let out = pamsim(&["bench", "--quick", "--no-fmpy", "--fmu-dir", &dir]);
+    let out = pamsim(&[
+        "bench",
+        "--quick",
+        "--no-fmpy",
+        "--instructions",
+        "--fmu-dir",
+        &dir,
+    ]);
     assert_eq!(out.code, 0, "{}", out.stderr);
     for row in [
+        "| FMI calls / step | per FMI call |",
+        "| two Decay FMUs, a.x -> b.u (master overhead) | pamsim |",
+        // A count (perf or callgrind) or the reason there is none.
+        "Instructions per step: ",
         "| NDOTS | direct |",
         "| NDOTS | pamsim |",
         "| PID | pamsim |",
