@@ -650,13 +650,18 @@ fn master_loop_scenario(fmu: &Path, stop: f64) -> Result<Scenario, Error> {
         every = steps.max(1),
         path = fmu.display().to_string(),
     );
-    let origin = Path::new("<bench master loop>");
-    Scenario::parse(&text, origin, fmu.parent().unwrap_or(fmu))
+    Scenario::parse(
+        &text,
+        Path::new(MASTER_LOOP_ORIGIN),
+        fmu.parent().unwrap_or(fmu),
+    )
 }
 
 /// Column and display name of the master-overhead loop.
 const MASTER_LOOP: &str = "two Decay FMUs, a.x -> b.u";
 const MASTER_LOOP_PROBE: &str = "b.x";
+/// Where errors of the master-overhead scenario say they come from.
+const MASTER_LOOP_ORIGIN: &str = "<bench master loop>";
 
 /// Runs every measurement; `progress` receives one line per stage.
 pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, BenchError> {
@@ -713,19 +718,23 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         Some(d) => build_decay(d, scratch.path()),
         None => Err("not asked for".to_owned()),
     };
-    let loop_fmus = match &decay {
-        Ok(fmu) => load_fmus(&master_loop_scenario(fmu, options.stop)?)?,
-        Err(_) => Vec::new(),
+    let loop_scenario = match &decay {
+        Ok(fmu) => Some(master_loop_scenario(fmu, options.stop)?),
+        Err(_) => None,
     };
-    let loop_systems = match &decay {
-        Ok(fmu) => {
-            let origin = Path::new("<bench master loop>");
-            let mut s = master_loop_scenario(fmu, options.stop)?;
+    let loop_fmus = match &loop_scenario {
+        Some(s) => load_fmus(s)?,
+        None => Vec::new(),
+    };
+    let loop_systems = match loop_scenario {
+        Some(mut s) => {
+            let origin = Path::new(MASTER_LOOP_ORIGIN);
             let full = System::build(&s, origin, loop_fmus.as_slice())?;
+            // Its one-step twin: the setup.
             s.stop = STEP;
             Some((full, System::build(&s, origin, loop_fmus.as_slice())?))
         }
-        Err(_) => None,
+        None => None,
     };
     let mut master_loop = Way {
         calls_per_step: loop_systems.as_ref().map(|(full, _)| full.calls_per_step()),

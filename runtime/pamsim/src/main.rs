@@ -105,13 +105,18 @@ Runs PamReference + controller + PamPlant (20 s at h = 1e-4 s, 200 000 steps) fo
 NDOTS three ways: direct (pam-model and pam-control in-process, no FMI), pamsim (the packed FMUs)
 and, for NDOTS, fmpy (tests/bench_fmpy.py: the FMU2Slave loop of the test suite). Direct and
 pamsim must end within 1e-12 m of each other, fmpy too. Also times the built-in scenario recording
-every 10th step to CSV, the plant alone and the LMI synthesis. Prints medians, ratios and PASS or
-MISS per target: pamsim/direct <= 1.5, fmpy/pamsim >= 50 (both on the stepping, setup excluded),
-20 s with CSV < 0.1 s, synthesis < 50 ms. Exits 0 whatever the speed, 1 if the ways disagree.
+every 10th step to CSV, the plant alone and the LMI synthesis, and the master's own overhead: two
+instances of the C test FMU Decay (runtime/cosim/tests/data/decay.c, compiled with cc on PATH at
+run time; the row is skipped, saying why, without the checkout or cc) through pamsim and fmpy.
+Prints medians, ns per step and per FMI call (get, set, doStep), ratios and PASS or MISS per
+target: pamsim/direct <= 1.5, fmpy/pamsim >= 50 (both on the stepping, setup excluded), 20 s
+with CSV < 0.1 s, synthesis < 50 ms. --instructions adds instructions per step of NDOTS through
+pamsim (perf stat, else valgrind --tool=callgrind: a 2 s run minus a 1 s run, / steps). Exits 0
+whatever the speed, 1 if the ways disagree.
 
 Examples:
   pamsim bench
-  pamsim bench --repeat 7
+  pamsim bench --repeat 7 --instructions
   pamsim bench --quick --no-fmpy       # 1 s loops, 1 run: do the ways agree?";
 
 const SWEEP_EXAMPLES: &str = "\
