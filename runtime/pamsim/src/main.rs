@@ -105,13 +105,18 @@ Runs PamReference + controller + PamPlant (20 s at h = 1e-4 s, 200 000 steps) fo
 NDOTS three ways: direct (pam-model and pam-control in-process, no FMI), pamsim (the packed FMUs)
 and, for NDOTS, fmpy (tests/bench_fmpy.py: the FMU2Slave loop of the test suite). Direct and
 pamsim must end within 1e-12 m of each other, fmpy too. Also times the built-in scenario recording
-every 10th step to CSV, the plant alone and the LMI synthesis. Prints medians, ratios and PASS or
-MISS per target: pamsim/direct <= 1.5, fmpy/pamsim >= 50 (both on the stepping, setup excluded),
-20 s with CSV < 0.1 s, synthesis < 50 ms. Exits 0 whatever the speed, 1 if the ways disagree.
+every 10th step to CSV, the plant alone and the LMI synthesis, and the master's own overhead: two
+instances of the C test FMU Decay (runtime/cosim/tests/data/decay.c, compiled with cc on PATH at
+run time; the row is skipped, saying why, without the checkout or cc) through pamsim and fmpy.
+Prints medians, ns per step and per FMI call (get, set, doStep), ratios and PASS or MISS per
+target: pamsim/direct <= 1.5, fmpy/pamsim >= 50 (both on the stepping, setup excluded), 20 s
+with CSV < 0.1 s, synthesis < 50 ms. --instructions adds instructions per step of NDOTS through
+pamsim (perf stat, else valgrind --tool=callgrind: a 2 s run minus a 1 s run, / steps). Exits 0
+whatever the speed, 1 if the ways disagree.
 
 Examples:
   pamsim bench
-  pamsim bench --repeat 7
+  pamsim bench --repeat 7 --instructions
   pamsim bench --quick --no-fmpy       # 1 s loops, 1 run: do the ways agree?";
 
 const SWEEP_EXAMPLES: &str = "\
@@ -258,6 +263,10 @@ enum Command {
         /// Folder with the five FMI 3.0 FMUs timed beside them (default: target/fmu3).
         #[arg(long, value_name = "DIR")]
         fmu3_dir: Option<PathBuf>,
+        /// Also count instructions per step of NDOTS through pamsim (perf stat, else callgrind:
+        /// some seconds more).
+        #[arg(long)]
+        instructions: bool,
     },
     /// Monte Carlo sweep of a scenario over drawn parameters and controllers, on all cores.
     #[command(after_help = SWEEP_EXAMPLES)]
@@ -313,7 +322,18 @@ fn main() -> ExitCode {
             python,
             fmu_dir,
             fmu3_dir,
-        } => return bench_command(repeat, quick, no_fmpy, python, fmu_dir, fmu3_dir),
+            instructions,
+        } => {
+            return bench_command(
+                repeat,
+                quick,
+                no_fmpy,
+                python,
+                fmu_dir,
+                fmu3_dir,
+                instructions,
+            );
+        }
         command => command,
     };
     let outcome = std::panic::catch_unwind(|| execute(command));
@@ -369,6 +389,7 @@ fn bench_command(
     python: Option<PathBuf>,
     fmu_dir: Option<PathBuf>,
     fmu3_dir: Option<PathBuf>,
+    instructions: bool,
 ) -> ExitCode {
     let outcome = std::panic::catch_unwind(|| {
         let fmu_dir = fmu_folder(fmu_dir, &compare::FMU_FILES, compare::packed_folder(2))?;
@@ -393,10 +414,23 @@ fn bench_command(
             },
             repeat: repeat.map_or(if quick { 1 } else { 3 }, usize::from),
             fmpy,
+            // The C test FMU of the checkout, compiled at run time (see bench::build_decay).
+            decay_dir: Some(
+                root.as_deref()
+                    .unwrap_or(Path::new("."))
+                    .join("runtime/cosim/tests/data"),
+            ),
         };
-        let report = bench::run(&options, &mut |line| {
+        let mut report = bench::run(&options, &mut |line| {
             let _ = writeln!(std::io::stderr(), "{line}");
         })?;
+        if instructions {
+            let _ = writeln!(std::io::stderr(), "bench: counting instructions");
+            report.instructions = Some(match std::env::current_exe() {
+                Ok(exe) => bench::instructions_per_step(&exe, &options.fmu_dir),
+                Err(e) => format!("unavailable (no path to pamsim: {e})"),
+            });
+        }
         say_raw!("{}", bench::table(&report));
         Ok::<(), bench::BenchError>(())
     });
