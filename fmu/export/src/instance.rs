@@ -790,10 +790,11 @@ impl<M: Model> Instance<M> {
                 self.interface.name()
             ));
         }
-        // A state taken through FMI 3.0 in Event Mode is, in FMI 2.0's words, at a communication point.
-        self.phase = match (self.standard, snapshot.phase) {
-            (Standard::Fmi2, Phase::EventMode) => Phase::StepComplete,
-            (_, phase) => phase,
+        // A co-simulation state taken through FMI 3.0 in Event Mode is, in FMI 2.0's words, at a
+        // communication point; Model Exchange's Event Mode is a state of FMI 2.0 too.
+        self.phase = match (self.standard, self.interface, snapshot.phase) {
+            (Standard::Fmi2, Interface::CoSimulation, Phase::EventMode) => Phase::StepComplete,
+            (_, _, phase) => phase,
         };
         self.time = snapshot.time;
         self.stop_time = snapshot.stop_time;
