@@ -88,7 +88,7 @@ FMU_CONFORMANCE_SEQUENCES=10 memcheck random_calls "$@"
 # The FMI 3.0 suite, except the 10 000 cycles (the lifetime of FMI 2.0 above covers the same
 # instance code; under valgrind they would take most of an hour).
 FMU_CONFORMANCE_SEQUENCES=10 memcheck fmi3 --skip ten_thousand_cycles "$@"
-# The Model Exchange suite, FMI 2.0 and 3.0.
-memcheck model_exchange "$@"
+# The Model Exchange suite, FMI 2.0 and 3.0, except its 10 000 cycles (as for fmi3 above).
+FMU_CONFORMANCE_SEQUENCES=10 memcheck model_exchange --skip ten_thousand "$@"
 
 [ "$failed" -eq 0 ]
