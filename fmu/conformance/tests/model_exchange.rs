@@ -2129,6 +2129,7 @@ fn cycle_work<I: Me>(inst: &I, vars: &Vars) {
 }
 
 #[test]
+#[ignore = "resident memory is the whole process's: run alone, with -- --ignored --test-threads=1"]
 fn fmi2_ten_thousand_model_exchange_cycles_keep_resident_memory_flat() {
     cycles_keep_resident_memory_flat(&exchange_fmus(), Fmu::id, |fmu| {
         let inst = instance_in(fmu, ContinuousTimeMode).unwrap();
@@ -2138,6 +2139,7 @@ fn fmi2_ten_thousand_model_exchange_cycles_keep_resident_memory_flat() {
 }
 
 #[test]
+#[ignore = "resident memory is the whole process's: run alone, with -- --ignored --test-threads=1"]
 fn fmi3_ten_thousand_model_exchange_cycles_keep_resident_memory_flat() {
     cycles_keep_resident_memory_flat(&exchange_fmus3(), Fmu3::id, |fmu| {
         let inst = instance3_in(fmu, ContinuousTimeMode).unwrap();
