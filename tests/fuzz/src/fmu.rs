@@ -455,8 +455,17 @@ impl Run<'_> {
         if b.bool() {
             // SAFETY: `slot` is a state of this instance.
             let restored = unsafe { (a.set_fmu_state)(self.c, slot) };
-            assert_eq!(restored, OK, "fmi2SetFMUstate of a deserialized state: {:?}", self.capture.take());
-            self.trusted = false;
+            if restored == OK {
+                self.trusted = false;
+            } else {
+                // A state's bytes name the interface it was taken from: a well-formed state of the
+                // other interface deserializes, and is refused by fmi2SetFMUstate, changing nothing.
+                let log = self.capture.take();
+                assert!(
+                    restored == ERROR && log.iter().any(|m| m.text.contains("this instance is")),
+                    "fmi2SetFMUstate of a deserialized state: {log:?}"
+                );
+            }
         }
         if self.states.len() < MAX_STATES {
             self.states.push(slot);
