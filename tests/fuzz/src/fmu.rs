@@ -193,8 +193,12 @@ impl Run<'_> {
         if status == ERROR || status == DISCARD {
             let after = self.fingerprint();
             let failed = after.as_deref().and_then(phase_of) == Some(ERROR_PHASE);
+            // fmi2DoStep refreshes the outputs at t before the model steps, so a step the model
+            // itself refuses (NdotsController's c2 h >= 2) has refreshed them: FMI 2.0 leaves the
+            // instance after fmi2Error to fmi2SetFMUstate, fmi2Reset or fmi2FreeInstance.
+            let model_refused_step = name == "fmi2DoStep" && status == ERROR;
             assert!(
-                after == before || failed,
+                after == before || failed || model_refused_step,
                 "{name} returned {} but changed the instance: {messages:?}",
                 status_name(status)
             );
