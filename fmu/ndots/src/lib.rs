@@ -201,20 +201,8 @@ impl Model for NdotsController {
     /// Advances the observer over the step by forward Euler from the state at `time`, with the
     /// command the law applies there: the `p_cmd` and `subsystem` that the outputs hold at `time`.
     fn do_step(&mut self, values: &mut Values, _time: f64, step: f64) -> Result<(), ModelError> {
-        // Refused before anything changes: the first step would start the observer.
-        {
-            let (design, _) = self.synthesis.get()?;
-            let fresh;
-            let observer = match &self.observer {
-                Some(o) => o,
-                None => {
-                    fresh = design.observer_at(values.real(vr::y), values.real(vr::v))?;
-                    &fresh
-                }
-            };
-            check_step(observer, step)?;
-        }
         let (law, observer) = self.running(values)?;
+        check_step(observer, step)?;
         let subsystem = Subsystem::from_number(values.integer(vr::subsystem))
             .ok_or_else(|| ModelError::new("NdotsController: no subsystem scheduled"))?;
         let (y, v) = (values.real(vr::y), values.real(vr::v));
