@@ -16,11 +16,14 @@ export PAM_FMU_PLATFORMS=linux64,win64
 names=() results=() seconds=()
 failed=0
 
+# The time since the test command started, m:ss, shown in every step's heading.
+clock() { printf '%d:%02d' $((SECONDS / 60)) $((SECONDS % 60)); }
+
 # step NAME COMMAND...: runs the command, records PASS/FAIL and its duration.
 step() {
     local name="$1"; shift
     echo
-    echo "==> $name: $*"
+    echo "==> $name [$(clock)]: $*"
     local start=$SECONDS
     if "$@"; then
         results+=(PASS)
@@ -31,6 +34,42 @@ step() {
     names+=("$name")
     seconds+=($((SECONDS - start)))
 }
+
+# The memcheck runs on one core (valgrind runs one thread at a time), so it runs beside the steps
+# after it: its lines come prefixed with "valgrind| ", and it is waited for before the summary.
+# background_step NAME COMMAND...: starts it; finish_background: waits and records it like step.
+bg_name="" bg_pid="" bg_status=""
+background_step() {
+    bg_name="$1"; shift
+    bg_status="$(mktemp)"
+    echo
+    echo "==> $bg_name [$(clock)], beside the next steps, lines prefixed '$bg_name| ': $*"
+    (
+        start=$SECONDS
+        "$@" 2>&1 | sed -u "s/^/$bg_name| /"
+        echo "${PIPESTATUS[0]} $((SECONDS - start))" >"$bg_status"
+    ) &
+    bg_pid=$!
+}
+finish_background() {
+    [ -n "$bg_pid" ] || return 0
+    wait "$bg_pid"
+    local code=1 took=0
+    read -r code took <"$bg_status" || true
+    rm -f "$bg_status"
+    echo
+    echo "==> $bg_name [$(clock)]: finished, exit code $code"
+    if [ "$code" = 0 ]; then results+=(PASS); else results+=(FAIL); failed=$((failed + 1)); fi
+    names+=("$bg_name") seconds+=("$took")
+    bg_pid=""
+}
+# On an interrupt, the background step goes too, with everything it started.
+kill_tree() {
+    local child
+    for child in $(pgrep -P "$1"); do kill_tree "$child"; done
+    kill "$1" 2>/dev/null
+}
+trap '[ -z "$bg_pid" ] || kill_tree "$bg_pid"; exit 130' INT TERM
 
 skip() {
     echo
@@ -77,8 +116,10 @@ if passed setup; then
     step clippy cargo clippy --release --workspace --all-targets -- -D warnings
     step cargo-test cargo test --release --workspace --no-fail-fast
     if passed pack; then
+        # The build and the pack steps are done: the scripts below do not build or pack again.
+        export PAM_BUILT=1
+        background_step valgrind bash tests/valgrind.sh
         step pytest run_pytest "$@"
-        step valgrind bash tests/valgrind.sh
         step wine bash tests/wine.sh
         if cargo +nightly --version >/dev/null 2>&1; then
             step fuzz bash tests/fuzz.sh
@@ -87,6 +128,7 @@ if passed setup; then
             echo "==> fuzz: not run: no nightly toolchain (rustup toolchain install nightly)"
             names+=(fuzz) results+=(n/a) seconds+=(0)
         fi
+        finish_background
     else
         skip pytest pack
         skip valgrind pack

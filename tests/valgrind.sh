@@ -15,8 +15,11 @@ if ! command -v valgrind >/dev/null; then
     exit 2
 fi
 
-cargo build --release --workspace
-cargo run --release -p fmu-pack
+# Built and packed first, unless the test command did it already (PAM_BUILT=1).
+if [ "${PAM_BUILT:-0}" != 1 ]; then
+    cargo build --release --workspace
+    cargo run --release -p fmu-pack
+fi
 
 # The test executables of fmu-conformance, by target name.
 declare -A exe

@@ -20,9 +20,12 @@ if [ ! -x "$WINE" ]; then
     exit 2
 fi
 
-# The Linux pamsim and the packager (nothing to do after the build step of the test command).
-cargo build --release --workspace
-target/release/fmu-pack --platforms linux64,win64
+# The Linux pamsim and the packed FMUs with both binaries, unless the test command built and
+# packed them already (PAM_BUILT=1).
+if [ "${PAM_BUILT:-0}" != 1 ]; then
+    cargo build --release --workspace
+    target/release/fmu-pack --platforms linux64,win64
+fi
 
 # executables CARGO-ARGS...: the win64 cargo with JSON messages; prints each executable it built.
 executables() {
