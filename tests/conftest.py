@@ -8,10 +8,14 @@ from __future__ import annotations
 
 import tomllib
 from collections.abc import Callable
+from ctypes import byref
 from pathlib import Path
 
 import pytest
 from fmpy import extract
+from fmpy.fmi1 import printLogMessage
+from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.logging import addLoggerProxy
 
 REPO = Path(__file__).resolve().parent.parent
 FMU_DIR = REPO / "target" / "fmu"
@@ -23,6 +27,30 @@ _MEASUREMENTS = pytest.StashKey[list[tuple[str, str]]]()
 #: The FMUs that also offer Model Exchange (the README's list); every other one, a sampled-data law
 #: or a sampled device, is co-simulation only.
 MODEL_EXCHANGE = ("PamPlant", "PamReference")
+
+
+# fmpy formats every FMI 2.0 log message in one native proxy per process (fmpy/logging), which
+# forwards to the logger of the last callbacks it was added to. simulate_fmu(logger=...) adds it to
+# callbacks of its own that are freed when the call returns, so a later message from any FMU on
+# fmpy's default callbacks would jump into freed memory: the segmentation fault that a long pytest
+# process met inside fmi2ExitInitializationMode of an NdotsController refusing its c2, the first
+# message logged after test_me's logged simulate_fmu. These live as long as the process.
+_PRINTER = fmi2CallbackLoggerTYPE(printLogMessage)
+_PRINTER_CALLBACKS = fmi2CallbackFunctions()
+
+
+def restore_fmpy_logger() -> None:
+    """Points fmpy's log proxy at fmpy's own printer again, kept alive for the whole process; call
+    it after every simulate_fmu(..., logger=...)."""
+    _PRINTER_CALLBACKS.logger = _PRINTER  # the proxy replaces it by itself on each call
+    addLoggerProxy(byref(_PRINTER_CALLBACKS))
+
+
+@pytest.fixture(autouse=True)
+def _fmpy_logger_kept_alive():
+    """After every test, fmpy's log proxy points at a printer that outlives the test."""
+    yield
+    restore_fmpy_logger()
 
 
 def workspace_fmus() -> list[str]:

@@ -85,23 +85,10 @@ passed() {
     return 1
 }
 
-# One Python process per test file. pytest's own exit code: 5 (no test collected) is a failure
-# like any other non-zero code, except for a file that a filter given as arguments leaves empty.
-# One process per file: the whole suite in one process (several hundred FMU libraries loaded
-# and unloaded by fmpy, ProcessPoolExecutor forks, a Dask cluster) crashed twice with a
-# segmentation fault inside fmi2ExitInitializationMode of an NdotsController that refuses its c2,
-# a call that passes in a process running that file alone or after any one other file.
+# The whole fmpy suite in one Python process, as a user runs it. pytest's own exit code: 5 (no
+# test collected) is a failure like any other non-zero code.
 run_pytest() {
-    local file code failed=0
-    for file in "$REPO"/tests/test_*.py; do
-        "$REPO/.venv/bin/python" -m pytest -p no:cacheprovider -ra --durations=5 "$file" "$@"
-        code=$?
-        if [ "$code" -ne 0 ] && ! { [ "$code" -eq 5 ] && [ $# -gt 0 ]; }; then
-            echo "pytest: $(basename "$file") failed (exit code $code)"
-            failed=1
-        fi
-    done
-    return "$failed"
+    "$REPO/.venv/bin/python" -m pytest -p no:cacheprovider -ra --durations=5 "$REPO/tests" "$@"
 }
 
 step setup bash tests/setup.sh --windows

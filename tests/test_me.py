@@ -25,7 +25,7 @@ from fmpy.fmi3 import FMU3Model
 from fmpy.validation import validate_fmu
 
 import plant_reference as ref
-from conftest import REPO, fmu_file
+from conftest import REPO, fmu_file, restore_fmpy_logger
 from plant_reference import PlantParams, Trajectory
 from test_fmi3 import fmu3_file
 from test_plant import DURATION, parameter_values
@@ -168,6 +168,7 @@ def test_pressure_rate_rule_without_lag_is_refused_in_model_exchange(version):
         simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=0.1,
                      start_values={"damping_rule": 1}, debug_logging=True,
                      logger=lambda *args: messages.append(str(args[-1])))
+    restore_fmpy_logger()  # the logger above died with the call
     if version == "2.0":  # fmpy hands FMI 3.0 messages to its own printer, not to `logger`
         assert any("needs tau_p > 0" in m for m in messages), messages
     result = simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=0.1,

@@ -10,7 +10,10 @@ from __future__ import annotations
 import decimal
 import math
 import shutil
+import subprocess
+import sys
 from fractions import Fraction
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -198,3 +201,40 @@ def test_ndots_refuses_a_c2_at_which_the_euler_observer_diverges():
         Controller("NdotsController", c2=3e4)
     ok = Controller("NdotsController", c2=1.9e4)
     ok.close()
+
+
+#: Run in a process of its own: after a simulate_fmu with a logger of its own, whose callback dies
+#: with the call, and after new callbacks took the freed memory, an NdotsController on fmpy's default
+#: callbacks refuses its c2; the refusal must reach fmpy's printer (conftest.restore_fmpy_logger).
+_LOG_AFTER_A_LOGGED_SIMULATION = """
+import gc, sys
+sys.path.insert(0, sys.argv[1])
+from fmpy import simulate_fmu
+from fmpy.fmi2 import fmi2CallbackLoggerTYPE
+from conftest import fmu_file, restore_fmpy_logger
+from test_paper_design import Controller
+seen = []
+try:
+    simulate_fmu(str(fmu_file("PamPlant")), fmi_type="ModelExchange", stop_time=0.1,
+                 start_values={"damping_rule": 1}, debug_logging=True,
+                 logger=lambda *args: seen.append(args[-1]))
+except Exception:
+    pass
+restore_fmpy_logger()
+gc.collect()
+others = [fmi2CallbackLoggerTYPE(lambda *args: None) for _ in range(64)]
+try:
+    Controller("NdotsController", c2=3e4)
+except Exception:
+    pass
+print("logged", len(seen), "messages first")
+"""
+
+
+def test_a_refusal_after_a_logged_simulate_fmu_reaches_fmpys_printer():
+    tests = str(Path(__file__).resolve().parent)
+    run = subprocess.run([sys.executable, "-c", _LOG_AFTER_A_LOGGED_SIMULATION, tests],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, (run.returncode, run.stdout[-2000:], run.stderr[-2000:])
+    assert "[ERROR]" in run.stdout and "observer gain c2 = 30000" in run.stdout, run.stdout[-2000:]
+    assert "logged" in run.stdout and "logged 0 " not in run.stdout, run.stdout[-2000:]
