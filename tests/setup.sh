@@ -8,11 +8,14 @@
 
 # System packages, one list for the whole project:
 #   libclang-dev  bindgen, for fmi-sys
-#   gfortran      LAPACK sources of netlib-src, for clarabel's SDP solver
-#   cmake         builds those LAPACK sources
+#   liblapack-dev libblas-dev
+#                 Debian's reference LAPACK and BLAS, linked statically into the FMUs for
+#                 clarabel's SDP solver (.cargo/config.toml), in place of netlib-src's sources
+#   gfortran      the static Fortran runtime of that LAPACK (fmu/control/build.rs)
+#   cmake         builds the LAPACK sources of the win64 binaries (with --windows)
 #   binutils      readelf, to check what the packed .so files link against
 #   valgrind      the memcheck step of the test command (tests/valgrind.sh)
-PAM_APT_PACKAGES=(libclang-dev gfortran cmake binutils valgrind)
+PAM_APT_PACKAGES=(libclang-dev liblapack-dev libblas-dev gfortran cmake binutils valgrind)
 # The win64 binaries (fmu/pack/src/win64.rs) and the Wine step of the test command (tests/wine.sh):
 #   rustc-web cargo-web rust-web-src  Debian's Rust 1.96 with its standard library's sources, for
 #                                     -Zbuild-std (installs /usr/bin/cargo and /usr/bin/rustc;

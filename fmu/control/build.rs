@@ -1,11 +1,12 @@
-//! Makes the netlib LAPACK (built by `netlib-src` for Clarabel's SDP cone) and its Fortran runtime
-//! link statically, so that an FMU binary needs nothing beyond the C runtime.
+//! Makes the LAPACK of Clarabel's SDP cone (Debian's on Linux, see `.cargo/config.toml`; netlib's
+//! sources built by `netlib-src` for win64) and its Fortran runtime link statically, so that an FMU
+//! binary needs nothing beyond the C runtime.
 //!
 //! First, `csrc/xerbla.c` replaces LAPACK's error handler (the reference one prints with Fortran
 //! I/O and calls STOP, ending the host process). It is linked as a whole archive so that it is in
 //! place before the LAPACK archives are searched and their own `xerbla.o` is never pulled in.
 //!
-//! `netlib-src` asks for `-lgfortran` as a shared library. This script puts a directory first on
+//! The LAPACK link asks for `-lgfortran` as a shared library. This script puts a directory first on
 //! the linker's search path holding `libgfortran.a`: a linker script that names the compiler's
 //! static `libgfortran.a` and `libquadmath.a` (both built position-independent on Debian). The
 //! linker finds it before the compiler's `libgfortran.so`, so the runtime is linked in and no

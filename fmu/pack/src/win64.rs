@@ -7,11 +7,13 @@
 //! (`-Zbuild-std`, allowed on a stable compiler by `RUSTC_BOOTSTRAP=1`) for the target
 //! `x86_64-win7-windows-gnu`: its std needs only DLLs that every Windows from 7 on has (and Wine
 //! has), where `x86_64-pc-windows-gnu` would need `bcryptprimitives.dll` and the `api-ms-win-*`
-//! sets. The netlib LAPACK of the SDP solver is compiled by the MinGW Fortran compiler and linked
-//! statically with its runtime, as on Linux (see `fmu/control/build.rs`).
+//! sets. The netlib LAPACK of the SDP solver (its real-number part) is compiled by the MinGW
+//! Fortran compiler and linked statically with its runtime, as Debian's LAPACK is on Linux (see
+//! `fmu/control/build.rs` and `.cargo/config.toml`).
 //!
 //! Everything goes into its own target folder, `target/win64`, beside the host build.
 
+use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -76,6 +78,7 @@ pub fn cargo(ws: &Workspace, subcommand: &str) -> Result<Command> {
         }
     }
     let triple = TARGET.replace('-', "_");
+    let toolchain = lapack_toolchain(ws)?;
     let mut cmd = Command::new(CARGO);
     cmd.current_dir(&ws.root)
         .arg("-Zbuild-std=std,panic_unwind")
@@ -96,6 +99,7 @@ pub fn cargo(ws: &Workspace, subcommand: &str) -> Result<Command> {
         // its sources does not compile with; C99 complex numbers have the same layout (and the
         // solver calls LAPACK, not LAPACKE).
         .env(format!("CFLAGS_{triple}"), "-ULAPACK_COMPLEX_STRUCTURE")
+        .env(format!("CMAKE_TOOLCHAIN_FILE_{triple}"), &toolchain)
         .env(
             format!("BINDGEN_EXTRA_CLANG_ARGS_{triple}"),
             bindgen_args()?,
@@ -104,6 +108,46 @@ pub fn cargo(ws: &Workspace, subcommand: &str) -> Result<Command> {
         // only target crates build Fortran, so the host's build scripts never see it.
         .env("FC", FC);
     Ok(cmd)
+}
+
+/// The SDP solver calls LAPACK for real numbers only (double precision, and single precision in
+/// the generic code that Clarabel's own library links); complex numbers and LAPACKE's C interface
+/// in every precision are more than half of netlib's sources.
+const LAPACK_PARTS_OFF: &[&str] = &[
+    "BUILD_COMPLEX",
+    "BUILD_COMPLEX16",
+    "LAPACKE_BUILD_SINGLE",
+    "LAPACKE_BUILD_COMPLEX",
+    "LAPACKE_BUILD_COMPLEX16",
+];
+
+/// Writes the CMake toolchain file of netlib's LAPACK (which `netlib-src` builds with the `cmake`
+/// crate) into the target folder and returns its path. Given a toolchain file, the `cmake` crate
+/// leaves the system and the compilers to it; the file also leaves out what the solver never
+/// calls, which takes the first win64 build minutes less. (netlib-src's build script does not
+/// run again when the file changes: a build made before a change keeps its LAPACK until
+/// `target/win64` is removed.)
+fn lapack_toolchain(ws: &Workspace) -> Result<PathBuf> {
+    let mut text = format!(
+        "# Written by fmu-pack (fmu/pack/src/win64.rs) for netlib's LAPACK in the win64 build.\n\
+         set(CMAKE_SYSTEM_NAME Windows)\n\
+         set(CMAKE_SYSTEM_PROCESSOR AMD64)\n\
+         set(CMAKE_C_COMPILER {CC})\n\
+         set(CMAKE_Fortran_COMPILER {FC})\n\
+         set(CMAKE_RC_COMPILER {MINGW}-windres)\n"
+    );
+    for option in LAPACK_PARTS_OFF {
+        text.push_str(&format!(
+            "set({option} OFF CACHE BOOL \"real numbers only\" FORCE)\n"
+        ));
+    }
+    let dir = target_dir(ws);
+    fs::create_dir_all(&dir)?;
+    let path = dir.join("lapack-toolchain.cmake");
+    if fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+        fs::write(&path, text)?;
+    }
+    Ok(path)
 }
 
 /// Arguments for libclang (bindgen, for fmi-sys's headers): the MinGW C compiler's own header
