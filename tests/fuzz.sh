@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Bounded coverage-guided fuzzing (libFuzzer, `cargo +nightly fuzz`) of every target of
-# tests/fuzz: each runs FUZZ_SECONDS (default 20) from the committed seeds in tests/fuzz/corpus
-# plus what earlier runs found (tests/fuzz/run, not committed). Installs cargo-fuzz when missing;
-# without a nightly toolchain it says so and exits 0, fuzzing nothing.
+# tests/fuzz, as many at once as there are cores: each runs FUZZ_SECONDS (default 20) from the
+# committed seeds in tests/fuzz/corpus plus what earlier runs found (tests/fuzz/run, not
+# committed). Installs cargo-fuzz when missing; without a nightly toolchain it says so and exits
+# 0, fuzzing nothing.
 #   bash tests/fuzz.sh [TARGET...]      FUZZ_SECONDS=600 bash tests/fuzz.sh fmu_plant
 # Needs the packed FMUs (target/fmu); packs them when they are missing.
 set -euo pipefail
@@ -30,16 +31,18 @@ cargo +nightly fuzz build "${FLAGS[@]}"
 echo "fuzz: build took $((SECONDS - build_start)) s"
 
 if [ $# -gt 0 ]; then targets=("$@"); else mapfile -t targets < <(cargo +nightly fuzz list --fuzz-dir "$DIR"); fi
-failed=()
-for t in "${targets[@]}"; do
+# One libFuzzer process per core: each target runs on one.
+jobs="$(nproc 2>/dev/null || echo 1)"
+
+# fuzz_one TARGET: runs it for the set time; prints its executions and coverage, or the end of
+# its log when it failed.
+fuzz_one() {
+    local t="$1" dict=() log="$DIR/run/$1.log"
     mkdir -p "$DIR/run/$t"
-    dict=()
     case "$t" in
-        fmu_*) ;;
+        fmu_* | fmu3_*) ;;
         *) dict=("-dict=$DIR/dict/$t.dict") ;;
     esac
-    log="$DIR/run/$t.log"
-    echo "fuzz: $t for ${SECONDS_PER_TARGET} s"
     if cargo +nightly fuzz run "${FLAGS[@]}" "$t" "$DIR/run/$t" "$DIR/corpus/$t" -- \
         -max_total_time="$SECONDS_PER_TARGET" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
         "${dict[@]}" >"$log" 2>&1; then
@@ -48,8 +51,24 @@ for t in "${targets[@]}"; do
     else
         echo "fuzz: $t FAILED; the input is in $DIR/artifacts/$t, the log ends:"
         tail -40 "$log"
-        failed+=("$t")
+        return 1
     fi
+}
+
+mkdir -p "$DIR/run"
+failed=()
+for ((i = 0; i < ${#targets[@]}; i += jobs)); do
+    batch=("${targets[@]:i:jobs}")
+    echo "fuzz: ${batch[*]} for ${SECONDS_PER_TARGET} s"
+    pids=()
+    for t in "${batch[@]}"; do
+        fuzz_one "$t" >"$DIR/run/$t.summary" 2>&1 &
+        pids+=($!)
+    done
+    for k in "${!batch[@]}"; do
+        wait "${pids[$k]}" || failed+=("${batch[$k]}")
+        cat "$DIR/run/${batch[$k]}.summary"
+    done
 done
 if [ ${#failed[@]} -gt 0 ]; then
     echo "fuzz: failed: ${failed[*]}"

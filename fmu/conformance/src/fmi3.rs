@@ -36,7 +36,7 @@ macro_rules! api3 {
         impl Api3 {
             /// # Safety
             /// `library` is an FMI 3.0 binary whose symbols have the standard's signatures.
-            unsafe fn load(library: &Library) -> Result<Self, String> {
+            pub unsafe fn load(library: &Library) -> Result<Self, String> {
                 Ok(Api3 {
                     $($field: {
                         // SAFETY: the symbol has the signature FMI 3.0 gives it (contract above);

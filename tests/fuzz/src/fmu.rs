@@ -25,13 +25,16 @@ use fmu_conformance::{Api, Capture, DISCARD, Description, ERROR, FATAL, Message,
 use crate::Bytes;
 
 /// Calls in one sequence at most, so that one input stays fast.
-const MAX_CALLS: usize = 48;
+pub(crate) const MAX_CALLS: usize = 48;
 /// FMU states held at once at most.
-const MAX_STATES: usize = 4;
-/// The phase code of the error state in a serialized state (the first payload field).
-const ERROR_PHASE: u64 = 4;
+pub(crate) const MAX_STATES: usize = 4;
+/// The phase code of the error state in a serialized state.
+pub(crate) const ERROR_PHASE: u64 = 4;
 /// Header of a serialized state: magic word, format version, interface hash, payload length.
-const HEADER_LEN: usize = 8 + 4 + 8 + 8;
+pub(crate) const HEADER_LEN: usize = 8 + 4 + 8 + 8;
+/// Where the payload has the phase (after the one byte naming the interface) and the time.
+const PHASE_AT: usize = HEADER_LEN + 1;
+pub(crate) const TIME_AT: usize = PHASE_AT + 8;
 
 /// One FMU, linked into this binary.
 pub struct Harness {
@@ -105,12 +108,12 @@ struct Run<'h> {
     trusted: bool,
 }
 
-fn phase_of(blob: &[u8]) -> Option<u64> {
-    blob.get(HEADER_LEN..HEADER_LEN + 8).map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
+pub(crate) fn phase_of(blob: &[u8]) -> Option<u64> {
+    blob.get(PHASE_AT..PHASE_AT + 8).map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
 }
 
 /// 64-bit FNV-1a with the offset basis, the checksum behind a serialized state's payload.
-fn fnv1a(bytes: &[u8]) -> u64 {
+pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
@@ -193,12 +196,8 @@ impl Run<'_> {
         if status == ERROR || status == DISCARD {
             let after = self.fingerprint();
             let failed = after.as_deref().and_then(phase_of) == Some(ERROR_PHASE);
-            // fmi2DoStep refreshes the outputs at t before the model steps, so a step the model
-            // itself refuses (NdotsController's c2 h >= 2) has refreshed them: FMI 2.0 leaves the
-            // instance after fmi2Error to fmi2SetFMUstate, fmi2Reset or fmi2FreeInstance.
-            let model_refused_step = name == "fmi2DoStep" && status == ERROR;
             assert!(
-                after == before || failed || model_refused_step,
+                after == before || failed,
                 "{name} returned {} but changed the instance: {messages:?}",
                 status_name(status)
             );

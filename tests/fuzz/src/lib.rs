@@ -1,7 +1,8 @@
 //! Shared pieces of the fuzz targets: a byte cursor that turns libFuzzer's input into arguments,
-//! the FMU harness ([`fmu`]) and the only module that calls into pamsim ([`pamsim_side`]).
+//! the FMU harnesses ([`fmu`] for FMI 2.0, [`fmu3`] for FMI 3.0) and the only module that calls into pamsim ([`pamsim_side`]).
 
 pub mod fmu;
+pub mod fmu3;
 pub mod pamsim_side;
 
 pub use libfuzzer_sys;
