@@ -71,8 +71,11 @@ memcheck() {
     local name="$1"; shift
     local start=$SECONDS
     echo "==> valgrind $name $*"
+    # Without --track-origins, which slows memcheck: an uninitialised value is still reported;
+    # rerun with VALGRIND_EXTRA=--track-origins=yes to see where it came from.
+    # shellcheck disable=SC2086
     if valgrind --quiet --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
-        --show-leak-kinds=definite --track-origins=yes --keep-debuginfo=yes --suppressions="$supp" \
+        --show-leak-kinds=definite --keep-debuginfo=yes --suppressions="$supp" ${VALGRIND_EXTRA:-} \
         "${exe[$name]}" --test-threads=2 "$@"; then
         echo "==> valgrind $name: clean ($((SECONDS - start)) s)"
     else
@@ -89,9 +92,12 @@ memcheck panic "$@"
 memcheck misuse "$@"
 FMU_CONFORMANCE_SEQUENCES=10 memcheck random_calls "$@"
 # The FMI 3.0 suite, except the 10 000 cycles (the lifetime of FMI 2.0 above covers the same
-# instance code; under valgrind they would take most of an hour).
-FMU_CONFORMANCE_SEQUENCES=10 memcheck fmi3 --skip ten_thousand_cycles "$@"
-# The Model Exchange suite, FMI 2.0 and 3.0, except its 10 000 cycles (as for fmi3 above).
-FMU_CONFORMANCE_SEQUENCES=10 memcheck model_exchange --skip ten_thousand "$@"
+# instance code; under valgrind they would take most of an hour) and the eight threads (eight
+# copies of one closed loop, which the concurrency loop above memchecks once; memcheck runs one
+# thread at a time, so seven more copies add minutes and no other code).
+FMU_CONFORMANCE_SEQUENCES=10 memcheck fmi3 --skip ten_thousand_cycles --skip eight_threads "$@"
+# The Model Exchange suite, FMI 2.0 and 3.0, except its 10 000 cycles and eight threads (as for
+# fmi3 above).
+FMU_CONFORMANCE_SEQUENCES=10 memcheck model_exchange --skip ten_thousand --skip eight_threads "$@"
 
 [ "$failed" -eq 0 ]

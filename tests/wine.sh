@@ -39,7 +39,8 @@ for line in sys.stdin:
 # The panic suite loads the panicking test FMU's DLL from beside its own executable.
 target/release/fmu-pack --win64-cargo build --lib -p panicking-fmu
 mapfile -t suites < <(executables test --no-run -p fmu-conformance --test misuse --test panic)
-pamsim_exe="$(executables build -p pamsim --bin pamsim)"
+# pamsim.exe comes from the win64 pack's own cargo run (one feature set, LAPACK built once).
+pamsim_exe="$(target/release/fmu-pack --win64-pamsim)"
 [ "${#suites[@]}" = 2 ] && [ -n "$pamsim_exe" ] || { echo "wine.sh: the win64 build gave no executables" >&2; exit 1; }
 
 # A Wine prefix of its own, created on first use; no Mono or Gecko installer.

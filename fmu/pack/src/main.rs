@@ -12,8 +12,9 @@
 //!
 //! Without `--platforms`, the list in `$PAM_FMU_PLATFORMS`, else linux64 only.
 //!
-//! `fmu-pack --win64-cargo SUBCOMMAND [ARGS]` runs the win64 toolchain's cargo (for pamsim.exe
-//! and the test executables run under Wine).
+//! `fmu-pack --win64-cargo SUBCOMMAND [ARGS]` runs the win64 toolchain's cargo (for the test
+//! executables run under Wine). `fmu-pack --win64-pamsim` builds what the win64 pack builds (the
+//! FMU DLLs and pamsim.exe, in one cargo run) and prints the path of pamsim.exe.
 
 #![forbid(unsafe_code)]
 
@@ -325,6 +326,12 @@ fn run() -> Result<ExitCode> {
                         .next()
                         .ok_or("--platforms needs a list, such as linux64,win64")?,
                 )?;
+            }
+            "--win64-pamsim" => {
+                let every: Vec<&str> = ws.fmus.iter().map(|f| f.package.as_str()).collect();
+                win64::build(&ws, &every)?;
+                println!("{}", win64::pamsim_exe(&ws).display());
+                return Ok(ExitCode::SUCCESS);
             }
             "--win64-cargo" => {
                 let sub = args

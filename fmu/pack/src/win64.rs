@@ -179,12 +179,25 @@ fn bindgen_args() -> Result<String> {
     Ok(args)
 }
 
-/// Builds the win64 DLLs of the library crates `packages` (package names); each lands at
-/// [`library`].
+/// The package of `pamsim.exe`, which the Wine step of the test command runs.
+const PAMSIM: &str = "pamsim";
+
+/// Where the win64 build puts `pamsim.exe`.
+pub fn pamsim_exe(ws: &Workspace) -> PathBuf {
+    target_dir(ws)
+        .join(TARGET)
+        .join("release")
+        .join("pamsim.exe")
+}
+
+/// Builds the win64 DLLs of the library crates `packages` (package names), each landing at
+/// [`library`], and in the same cargo run [`pamsim_exe`]. Cargo resolves dependency features per
+/// selection: built on its own, pamsim would compile its dependencies again with other features,
+/// netlib's LAPACK among them (minutes).
 pub fn build(ws: &Workspace, packages: &[&str]) -> Result<()> {
     let mut cmd = cargo(ws, "build")?;
-    cmd.arg("--lib");
-    for p in packages {
+    cmd.args(["--lib", "--bins"]);
+    for p in packages.iter().chain(&[PAMSIM]) {
         cmd.args(["-p", p]);
     }
     if !cmd.status().map_err(|e| format!("{CARGO}: {e}"))?.success() {
