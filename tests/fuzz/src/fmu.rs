@@ -113,7 +113,7 @@ pub(crate) fn phase_of(blob: &[u8]) -> Option<u64> {
 }
 
 /// 64-bit FNV-1a with the offset basis, the checksum behind a serialized state's payload.
-pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
+fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
@@ -407,35 +407,7 @@ impl Run<'_> {
     /// with a few bytes changed and the checksum fixed; an accepted state is then restored.
     fn deserialize(&mut self, b: &mut Bytes) -> (&'static str, sys::fmi2Status) {
         let a = &self.h.api;
-        let mode = b.u8() % 3;
-        let len = usize::from(b.u8()) * 2;
-        let blob = match mode {
-            0 => b.take(len).to_vec(),
-            _ => {
-                let own = self.fingerprint().unwrap_or_default();
-                if own.len() < HEADER_LEN + 8 {
-                    b.take(len).to_vec()
-                } else {
-                    let mut payload = own[HEADER_LEN..own.len() - 8].to_vec();
-                    if mode == 1 {
-                        payload = b.take(len).to_vec();
-                    } else {
-                        for _ in 0..1 + b.u8() % 4 {
-                            let at = usize::from(b.u8()) | usize::from(b.u8()) << 8;
-                            if !payload.is_empty() {
-                                let i = at % payload.len();
-                                payload[i] = b.u8();
-                            }
-                        }
-                    }
-                    let mut blob = own[..20].to_vec();
-                    blob.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-                    blob.extend_from_slice(&payload);
-                    blob.extend_from_slice(&fnv1a(&payload).to_le_bytes());
-                    blob
-                }
-            }
-        };
+        let blob = fuzzed_state(|| self.fingerprint(), b);
         let mut slot: sys::fmi2FMUstate = null_mut();
         // SAFETY: `blob` has `blob.len()` readable bytes; `slot` is writable; `c` is live.
         let status = unsafe { (a.deserialize_fmu_state)(self.c, blob.as_ptr().cast(), blob.len(), &mut slot) };
@@ -478,6 +450,39 @@ impl Run<'_> {
         }
         ("fmi2DeSerializeFMUstate", OK)
     }
+}
+
+/// The bytes to deserialize, decoded from `b`: raw fuzzed bytes, a fuzzed payload in the frame of
+/// `own()` (the instance's own serialized state, asked for only then, so that the fields behind
+/// the checksum are reached), or that state with a few payload bytes changed and the checksum
+/// fixed.
+pub(crate) fn fuzzed_state(own: impl FnOnce() -> Option<Vec<u8>>, b: &mut Bytes) -> Vec<u8> {
+    let mode = b.u8() % 3;
+    let len = usize::from(b.u8()) * 2;
+    if mode == 0 {
+        return b.take(len).to_vec();
+    }
+    let own = own().unwrap_or_default();
+    if own.len() < HEADER_LEN + 8 {
+        return b.take(len).to_vec();
+    }
+    let mut payload = own[HEADER_LEN..own.len() - 8].to_vec();
+    if mode == 1 {
+        payload = b.take(len).to_vec();
+    } else {
+        for _ in 0..1 + b.u8() % 4 {
+            let at = usize::from(b.u8()) | usize::from(b.u8()) << 8;
+            if !payload.is_empty() {
+                let i = at % payload.len();
+                payload[i] = b.u8();
+            }
+        }
+    }
+    let mut blob = own[..20].to_vec();
+    blob.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    blob.extend_from_slice(&payload);
+    blob.extend_from_slice(&fnv1a(&payload).to_le_bytes());
+    blob
 }
 
 /// A fuzz target over one FMU crate, after `#![no_main]`: `fmu_target!(pam_plant::PamPlant);`

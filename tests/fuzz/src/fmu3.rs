@@ -22,7 +22,7 @@ use fmi2_export::Model;
 use fmu_conformance::fmi3::{Api3, Capture3, Description3, ERROR3, FATAL3, OK3, log_message, sys3};
 
 use crate::Bytes;
-use crate::fmu::{ERROR_PHASE, HEADER_LEN, MAX_CALLS, MAX_STATES, TIME_AT, fnv1a, phase_of};
+use crate::fmu::{ERROR_PHASE, MAX_CALLS, MAX_STATES, TIME_AT, fuzzed_state, phase_of};
 
 const WARNING3: sys3::fmi3Status = sys3::fmi3Status_fmi3Warning;
 const DISCARD3: sys3::fmi3Status = sys3::fmi3Status_fmi3Discard;
@@ -470,35 +470,7 @@ impl Run3<'_> {
     /// accepted state is then restored (see [`crate::fmu`]).
     fn deserialize(&mut self, b: &mut Bytes) -> (&'static str, sys3::fmi3Status) {
         let a = &self.h.api;
-        let mode = b.u8() % 3;
-        let len = usize::from(b.u8()) * 2;
-        let blob = match mode {
-            0 => b.take(len).to_vec(),
-            _ => {
-                let own = self.fingerprint().unwrap_or_default();
-                if own.len() < HEADER_LEN + 8 {
-                    b.take(len).to_vec()
-                } else {
-                    let mut payload = own[HEADER_LEN..own.len() - 8].to_vec();
-                    if mode == 1 {
-                        payload = b.take(len).to_vec();
-                    } else {
-                        for _ in 0..1 + b.u8() % 4 {
-                            let at = usize::from(b.u8()) | usize::from(b.u8()) << 8;
-                            if !payload.is_empty() {
-                                let i = at % payload.len();
-                                payload[i] = b.u8();
-                            }
-                        }
-                    }
-                    let mut blob = own[..20].to_vec();
-                    blob.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-                    blob.extend_from_slice(&payload);
-                    blob.extend_from_slice(&fnv1a(&payload).to_le_bytes());
-                    blob
-                }
-            }
-        };
+        let blob = fuzzed_state(|| self.fingerprint(), b);
         let mut slot: sys3::fmi3FMUState = null_mut();
         // SAFETY: `blob` has `blob.len()` readable bytes; `slot` is writable; `c` is live.
         let status = unsafe { (a.deserialize_fmu_state)(self.c, blob.as_ptr(), blob.len(), &mut slot) };
