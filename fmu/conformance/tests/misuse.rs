@@ -1532,6 +1532,7 @@ fn inputs_far_out_of_range_never_give_a_non_finite_real_with_ok() {
     // Found by the soak of random call sequences: NdotsController with y = -1e300 stepped until its
     // observer's estimate overflowed, and fmi2GetReal answered the NaN command with fmi2OK. An FMU
     // may fail such a run (fmi2Error, error state) but never hand the master a NaN or infinity.
+    let mut caught = 0;
     for fmu in all_fmus() {
         let id = fmu.id().to_owned();
         let vars = &fmu.description.variables;
@@ -1574,16 +1575,24 @@ fn inputs_far_out_of_range_never_give_a_non_finite_real_with_ok() {
                     );
                 }
                 if stepped != OK || read != OK {
-                    assert!(
-                        !inst.capture().take().is_empty(),
-                        "{id}: a failure without a message"
-                    );
+                    let messages = inst.capture().take();
+                    assert!(!messages.is_empty(), "{id}: a failure without a message");
+                    caught += messages
+                        .iter()
+                        .filter(|m| {
+                            m.text
+                                .contains("is not finite: the model left its range")
+                        })
+                        .count();
                     break;
                 }
             }
             inst.free();
         }
     }
+    // The check after the model computed its outputs is what stopped the overflow; it must have
+    // acted at least once here (NdotsController's command), or it no longer looks.
+    assert!(caught > 0, "no output was ever found not finite");
 }
 
 #[test]

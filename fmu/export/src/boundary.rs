@@ -19,6 +19,7 @@ use crate::guard::{DISCARD, OK, guard};
 ///
 /// # Safety
 /// `c` is null or a pointer returned by `instantiate::<M>` and not yet freed.
+#[inline(always)]
 unsafe fn call<M: Model>(
     c: sys::fmi2Component,
     function: &str,

@@ -58,6 +58,7 @@ impl<M: Model> Guarded for Instance<M> {
 /// `c` is null or a pointer to a live `G` made by this layer's instantiate function of the same
 /// standard, and no other call on that instance runs at the same time (both standards require
 /// calls on one instance to be serialized).
+#[inline(always)] // into every C function: one frame per call
 pub(crate) unsafe fn guard<G: Guarded>(
     c: *mut c_void,
     function: &str,

@@ -5,7 +5,7 @@ use std::ffi::{CStr, CString};
 
 use crate::logger::{Level, Log};
 use crate::state::{StateError, StateReader, StateWriter};
-use crate::variables::{Type, Values, Variable};
+use crate::variables::{Causality, Type, Values, Variable};
 use crate::xml::interface_hash;
 use crate::{EventUpdate, Model};
 
@@ -26,6 +26,17 @@ pub(crate) enum Phase {
 }
 
 impl Phase {
+    const ALL: [Phase; 8] = [
+        Phase::Instantiated,
+        Phase::InitializationMode,
+        Phase::StepComplete,
+        Phase::Terminated,
+        Phase::Error,
+        Phase::Fatal,
+        Phase::EventMode,
+        Phase::ContinuousTimeMode,
+    ];
+
     pub(crate) const fn bit(self) -> u8 {
         1 << self as u8
     }
@@ -235,6 +246,16 @@ pub(crate) struct Instance<M: Model> {
     values: Values,
     /// A set or a step happened since the outputs were last computed.
     stale: bool,
+    /// The Real outputs and locals: what the model computes at every refresh, so what a refresh
+    /// checks for NaN and infinity (inputs and parameters are checked when they are set).
+    computed: Box<[u32]>,
+    /// The Real calculated parameters: the model computes them in Initialization Mode only, so a
+    /// refresh checks them there, at the first refresh after it and after a state is restored.
+    calculated: Box<[u32]>,
+    /// The calculated parameters may have changed since a refresh last checked them.
+    calculated_unchecked: bool,
+    /// Per variable, what a set checks, from its declaration.
+    access: Box<[Access]>,
     model: M,
     /// FMU states handed out and not yet freed: released with the instance (FMI 2.0, 2.1.5), and
     /// the only pointers accepted as FMU states of this instance.
@@ -246,6 +267,43 @@ pub(crate) struct Instance<M: Model> {
 pub(crate) enum Standard {
     Fmi2,
     Fmi3,
+}
+
+/// What a set checks of one variable: its type, the states in which it may be set, and its
+/// range, where a missing bound is the largest finite number, so that NaN and both infinities
+/// fail the comparisons.
+#[derive(Clone, Copy, Debug)]
+struct Access {
+    ty: Type,
+    /// [`Phase::bit`]s of the states in which [`Variable::settable`] holds.
+    settable: u8,
+    lo: f64,
+    hi: f64,
+}
+
+impl Access {
+    fn of(var: &Variable) -> Access {
+        let settable = Phase::ALL
+            .iter()
+            .filter(|p| var.settable(p.initialized(), **p == Phase::ContinuousTimeMode))
+            .fold(0, |mask, p| mask | p.bit());
+        Access {
+            ty: var.ty,
+            settable,
+            lo: var.min.unwrap_or(-f64::MAX),
+            hi: var.max.unwrap_or(f64::MAX),
+        }
+    }
+}
+
+/// The value references of the Real variables of `causalities`, in table order.
+fn reals_of<M: Model>(causalities: &[Causality]) -> Box<[u32]> {
+    M::INFO
+        .variables
+        .iter()
+        .filter(|v| v.ty == Type::Real && causalities.contains(&v.causality))
+        .map(|v| v.vr)
+        .collect()
 }
 
 /// Tolerance on a communication point that should continue the last step: masters that
@@ -267,6 +325,10 @@ impl<M: Model> Instance<M> {
             stop_time: None,
             values: Values::from_table(M::INFO.variables),
             stale: true,
+            computed: reals_of::<M>(&[Causality::Output, Causality::Local]),
+            calculated: reals_of::<M>(&[Causality::CalculatedParameter]),
+            calculated_unchecked: true,
+            access: M::INFO.variables.iter().map(Access::of).collect(),
             model: M::new(),
             states: Vec::new(),
         }
@@ -286,24 +348,35 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks that `function` may be called in the current phase, by an instance of this interface.
+    #[inline]
     pub(crate) fn check_phase(&self, mask: Mask) -> CallResult {
+        let interface_ok = mask
+            .only
+            .is_none_or(|interface| interface == self.interface);
+        if interface_ok && self.phase.bit() & mask.phases != 0 {
+            Ok(())
+        } else {
+            Err(self.phase_refusal(mask))
+        }
+    }
+
+    /// Why [`Self::check_phase`] refused a call.
+    #[cold]
+    #[inline(never)]
+    fn phase_refusal(&self, mask: Mask) -> Failure {
         if let Some(interface) = mask.only
             && interface != self.interface
         {
-            return refuse(format!(
+            return Failure::Refused(format!(
                 "illegal call sequence: a {} function, but the instance was made for {}",
                 interface.name(),
                 self.interface.name()
             ));
         }
-        if self.phase.bit() & mask.phases != 0 {
-            Ok(())
-        } else {
-            refuse(format!(
-                "illegal call sequence: not allowed in state {}",
-                self.phase_name()
-            ))
-        }
+        Failure::Refused(format!(
+            "illegal call sequence: not allowed in state {}",
+            self.phase_name()
+        ))
     }
 
     pub(crate) fn phase_name(&self) -> &'static str {
@@ -344,16 +417,26 @@ impl<M: Model> Instance<M> {
         })
     }
 
-    /// Whether `value` may be stored in `var` now: settable in this phase, finite, in range.
+    /// Whether `value` may be stored in the variable `vr` of type `ty` now: settable in this
+    /// phase, finite, in range. One lookup in the precomputed table.
     #[inline]
-    fn accepts(&self, var: &Variable, value: f64) -> bool {
-        var.settable(self.phase.initialized(), self.continuous_time())
-            && value.is_finite()
-            && var.min.is_none_or(|min| value >= min)
-            && var.max.is_none_or(|max| value <= max)
+    fn accepts(&self, vr: u32, ty: Type, value: f64) -> bool {
+        self.access.get(vr as usize).is_some_and(|a| {
+            a.ty == ty && a.settable & self.phase.bit() != 0 && value >= a.lo && value <= a.hi
+        })
     }
 
-    /// Why [`Self::accepts`] refused a value.
+    /// Why [`Self::accepts`] refused `value` for `vr`.
+    #[cold]
+    #[inline(never)]
+    fn set_refusal(&self, vr: u32, ty: Type, value: f64) -> Failure {
+        match self.variable(vr, ty) {
+            Ok(var) => self.refusal(var, value),
+            Err(failure) => failure,
+        }
+    }
+
+    /// Why `var` refuses `value`.
     #[cold]
     #[inline(never)]
     fn refusal(&self, var: &Variable, value: f64) -> Failure {
@@ -417,20 +500,34 @@ impl<M: Model> Instance<M> {
             Phase::EventMode | Phase::ContinuousTimeMode => exchange,
             _ => false,
         };
-        if let Some(i) = self
-            .values
-            .reals
-            .iter()
-            .position(|x| computed && !x.is_finite())
+        let calculated = if self.calculated_unchecked || self.phase == Phase::InitializationMode {
+            &self.calculated[..]
+        } else {
+            &[]
+        };
+        if computed
+            && let Some(&vr) = self
+                .computed
+                .iter()
+                .chain(calculated)
+                .find(|&&vr| !self.values.real(vr).is_finite())
         {
-            let name = M::INFO.variables.get(i).map_or("?", |v| v.name);
-            return Err(Failure::Model(format!(
-                "{name} = {} is not finite: the model left its range",
-                self.values.reals[i]
-            )));
+            return Err(self.out_of_range(vr));
         }
+        self.calculated_unchecked &= !computed;
         self.stale = false;
         Ok(())
+    }
+
+    /// Why a refresh failed: the model left the computed variable `vr` not finite.
+    #[cold]
+    #[inline(never)]
+    fn out_of_range(&self, vr: u32) -> Failure {
+        let name = M::INFO.variables.get(vr as usize).map_or("?", |v| v.name);
+        Failure::Model(format!(
+            "{name} = {} is not finite: the model left its range",
+            self.values.real(vr)
+        ))
     }
 
     pub(crate) fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
@@ -485,9 +582,8 @@ impl<M: Model> Instance<M> {
     /// Checks every value before storing any, so that a refused call changes nothing.
     pub(crate) fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
         for (vr, value) in vrs.iter().zip(values) {
-            let var = self.variable(*vr, Type::Real)?;
-            if !self.accepts(var, *value) {
-                return Err(self.refusal(var, *value));
+            if !self.accepts(*vr, Type::Real, *value) {
+                return Err(self.set_refusal(*vr, Type::Real, *value));
             }
         }
         for (vr, value) in vrs.iter().zip(values) {
@@ -499,9 +595,8 @@ impl<M: Model> Instance<M> {
 
     pub(crate) fn set_integers(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
         for (vr, value) in vrs.iter().zip(values) {
-            let var = self.variable(*vr, Type::Integer)?;
-            if !self.accepts(var, f64::from(*value)) {
-                return Err(self.refusal(var, f64::from(*value)));
+            if !self.accepts(*vr, Type::Integer, f64::from(*value)) {
+                return Err(self.set_refusal(*vr, Type::Integer, f64::from(*value)));
             }
         }
         for (vr, value) in vrs.iter().zip(values) {
@@ -513,9 +608,8 @@ impl<M: Model> Instance<M> {
 
     pub(crate) fn set_booleans(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
         for vr in vrs {
-            let var = self.variable(*vr, Type::Boolean)?;
-            if !self.accepts(var, 0.0) {
-                return Err(self.refusal(var, 0.0));
+            if !self.accepts(*vr, Type::Boolean, 0.0) {
+                return Err(self.set_refusal(*vr, Type::Boolean, 0.0));
             }
         }
         for (vr, value) in vrs.iter().zip(values) {
@@ -527,9 +621,8 @@ impl<M: Model> Instance<M> {
 
     pub(crate) fn set_strings(&mut self, vrs: &[u32], values: &[&CStr]) -> CallResult {
         for vr in vrs {
-            let var = self.variable(*vr, Type::String)?;
-            if !self.accepts(var, 0.0) {
-                return Err(self.refusal(var, 0.0));
+            if !self.accepts(*vr, Type::String, 0.0) {
+                return Err(self.set_refusal(*vr, Type::String, 0.0));
             }
         }
         for (vr, value) in vrs.iter().zip(values) {
@@ -574,6 +667,7 @@ impl<M: Model> Instance<M> {
             Phase::StepComplete
         };
         self.stale = true;
+        self.calculated_unchecked = true;
         Ok(())
     }
 
@@ -589,6 +683,7 @@ impl<M: Model> Instance<M> {
         self.values = Values::from_table(M::INFO.variables);
         self.model = M::new();
         self.stale = true;
+        self.calculated_unchecked = true;
         Ok(())
     }
 
@@ -619,7 +714,9 @@ impl<M: Model> Instance<M> {
         }
         // The model steps from outputs that are current at t (see `Model::do_step`).
         self.time = t;
-        self.refresh()?;
+        if M::STEP_READS_OUTPUTS {
+            self.refresh()?;
+        }
         self.model
             .do_step(&mut self.values, t, h)
             .map_err(|e| Failure::Model(e.message))?;
@@ -807,6 +904,7 @@ impl<M: Model> Instance<M> {
         self.values.clone_from(&snapshot.values);
         self.model.clone_from(&snapshot.model);
         self.stale = true;
+        self.calculated_unchecked = true;
         Ok(())
     }
 }

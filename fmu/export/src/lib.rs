@@ -203,6 +203,11 @@ pub trait Model: Clone + Send + 'static {
     /// there instead of computing it again.
     fn do_step(&mut self, values: &mut Values, time: f64, step: f64) -> Result<(), ModelError>;
 
+    /// Whether [`Model::do_step`] reads outputs of [`Model::update_outputs`]. A model that steps
+    /// from its inputs and internal state alone says `false`, and the layer does not compute
+    /// outputs before a step that no one reads.
+    const STEP_READS_OUTPUTS: bool = true;
+
     /// Writes the internal state that the variable values do not hold (integrator, observer, PID
     /// integral), so that [`Model::restore`] reproduces it bit for bit. The layer serialises every
     /// variable value itself.

@@ -73,14 +73,30 @@ pub(crate) fn payload_text(payload: &(dyn Any + Send)) -> &str {
 }
 
 /// Runs `f`; a panic in it is caught, with nothing printed, and returned as its message.
+///
+/// This runs around every call on an instance, so its path without a panic is one thread-local
+/// access. The message is read only after a panic. The hook writes it at every panic inside a
+/// guarded call, so what a panic that the model caught itself left there is overwritten by the
+/// next one; a payload that arrives without the hook (`resume_unwind` of a new payload) is
+/// recognised by its text and reported as it is.
+#[inline(always)]
 pub(crate) fn catch<R>(f: impl FnOnce() -> R) -> Result<R, String> {
-    install();
-    GUARDED.with(|g| g.set(g.get() + 1));
-    let result = panic::catch_unwind(AssertUnwindSafe(f));
-    GUARDED.with(|g| g.set(g.get() - 1));
-    // Taken whatever the result, so that a panic the model caught itself leaves nothing behind.
-    let message = MESSAGE.with(Cell::take);
-    result.map_err(|payload| message.unwrap_or_else(|| payload_text(&*payload).to_owned()))
+    if !HOOK.is_completed() {
+        install();
+    }
+    let result = GUARDED.with(|depth| {
+        depth.set(depth.get() + 1);
+        let result = panic::catch_unwind(AssertUnwindSafe(f));
+        depth.set(depth.get() - 1);
+        result
+    });
+    result.map_err(|payload| {
+        let text = payload_text(&*payload);
+        match MESSAGE.with(Cell::take) {
+            Some(message) if message.starts_with(text) => message,
+            _ => text.to_owned(),
+        }
+    })
 }
 
 #[cfg(test)]
@@ -93,6 +109,16 @@ mod tests {
         assert!(message.starts_with("boom 7 (at "), "{message}");
         assert!(message.contains("panic.rs:"), "{message}");
         assert_eq!(catch(|| 5), Ok(5));
+    }
+
+    #[test]
+    fn a_payload_resumed_without_the_hook_is_reported_by_its_own_text() {
+        let message = catch(|| {
+            let _ = std::panic::catch_unwind(|| panic!("caught inside"));
+            std::panic::resume_unwind(Box::new("resumed"))
+        })
+        .unwrap_err();
+        assert_eq!(message, "resumed");
     }
 
     #[test]

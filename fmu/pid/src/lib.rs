@@ -123,6 +123,8 @@ impl PidController {
 
 impl Model for PidController {
     const INFO: &'static ModelInfo = &INFO;
+    /// The integral advances by the error, from the inputs.
+    const STEP_READS_OUTPUTS: bool = false;
 
     fn new() -> Self {
         PidController { pid: None }

@@ -211,6 +211,8 @@ fn signed(value: f64, positive_at_zero: bool) -> f64 {
 
 impl Model for PamPlant {
     const INFO: &'static ModelInfo = &INFO;
+    /// The integrator steps from its state and the inputs.
+    const STEP_READS_OUTPUTS: bool = false;
 
     fn new() -> Self {
         PamPlant {

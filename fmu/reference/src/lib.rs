@@ -59,6 +59,8 @@ impl PamReference {
 
 impl Model for PamReference {
     const INFO: &'static ModelInfo = &INFO;
+    /// The trajectory is a function of time: a step changes nothing.
+    const STEP_READS_OUTPUTS: bool = false;
 
     fn new() -> Self {
         PamReference {

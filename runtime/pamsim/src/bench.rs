@@ -68,9 +68,10 @@ const C2: f64 = 30.0;
 /// PidController's default bias: the nominal holding pressure at y = 0 [Pa]
 /// (docs/paper-reading.md, Controllers).
 const PID_BIAS: f64 = (1.0 * 9.81 + 202.32) / 0.007;
-/// Speed targets of the benchmark: pamsim at most 1.5 times the in-process loop, fmpy at least
-/// 50 times slower than pamsim, 20 s recorded to CSV in under 0.1 s, the LMI synthesis under 50 ms.
-const PAMSIM_OVER_DIRECT_MAX: f64 = 1.5;
+/// Speed targets of the benchmark: pamsim's stepping at most 1.3 times the in-process loop's for
+/// every controller, fmpy at least 50 times slower than pamsim, 20 s recorded to CSV in under
+/// 0.1 s, the LMI synthesis under 50 ms.
+const PAMSIM_OVER_DIRECT_MAX: f64 = 1.3;
 const FMPY_OVER_PAMSIM_MIN: f64 = 50.0;
 const CSV_RUN_MAX: Duration = Duration::from_millis(100);
 /// The FMI 3.0 loop's stepping at most 10 % slower than the FMI 2.0 loop's.
@@ -977,20 +978,22 @@ fn ratio(a: Duration, b: Duration) -> f64 {
     a.as_secs_f64() / b.as_secs_f64()
 }
 
-/// The five speed targets, judged on `report` when it ran the full 20 s loops.
+/// The speed targets, judged on `report` when it ran the full 20 s loops.
 pub fn targets(report: &Report) -> Vec<Target> {
     let full = report.stop == STOP;
     let judged = |met: bool| full.then_some(met);
-    let ndots = report.loops.iter().find(|l| l.controller == "NDOTS");
     let mut out = Vec::new();
-    if let Some(l) = ndots {
+    for l in &report.loops {
         let r = ratio(l.pamsim.stepping(), l.direct.stepping());
         out.push(Target {
-            name: "NDOTS stepping, pamsim / direct".into(),
+            name: format!("{} stepping, pamsim / direct", l.controller),
             measured: format!("{r:.2}"),
             bound: format!("<= {PAMSIM_OVER_DIRECT_MAX}"),
             met: judged(r <= PAMSIM_OVER_DIRECT_MAX),
         });
+    }
+    let ndots = report.loops.iter().find(|l| l.controller == "NDOTS");
+    if let Some(l) = ndots {
         let (measured, met) = match &l.fmpy {
             Some(f) => {
                 let r = ratio(f.stepping(), l.pamsim.stepping());

@@ -109,8 +109,8 @@ every 10th step to CSV, the plant alone and the LMI synthesis, and the master's 
 instances of the C test FMU Decay (runtime/cosim/tests/data/decay.c, compiled with cc on PATH at
 run time; the row is skipped, saying why, without the checkout or cc) through pamsim and fmpy.
 Prints medians, ns per step and per FMI call (get, set, doStep), ratios and PASS or MISS per
-target: pamsim/direct <= 1.5, fmpy/pamsim >= 50 (both on the stepping, setup excluded), 20 s
-with CSV < 0.1 s, synthesis < 50 ms. --instructions adds instructions per step of NDOTS through
+target: pamsim/direct <= 1.3 for each controller, fmpy/pamsim >= 50 (both on the stepping,
+setup excluded), 20 s with CSV < 0.1 s, synthesis < 50 ms. --instructions adds instructions per step of NDOTS through
 pamsim (perf stat, else valgrind --tool=callgrind: a 2 s run minus a 1 s run, / steps). Exits 0
 whatever the speed, 1 if the ways disagree.
 

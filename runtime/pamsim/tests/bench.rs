@@ -97,7 +97,16 @@ fn direct_and_pamsim_agree_on_every_loop() {
     assert!(chain.fmpy.is_none());
     // The targets are stated for 20 s loops: a quick run reports them without a verdict.
     let targets = bench::targets(&report);
-    assert_eq!(targets.len(), 5);
+    // pamsim / direct for each of the three controllers, fmpy / pamsim, FMI 3.0 / FMI 2.0, the
+    // CSV run, the synthesis.
+    assert_eq!(targets.len(), 7, "{targets:?}");
+    for controller in ["PID", "TS", "NDOTS"] {
+        let name = format!("{controller} stepping, pamsim / direct");
+        assert!(
+            targets.iter().any(|t| t.name == name),
+            "{name}: {targets:?}"
+        );
+    }
     assert!(targets.iter().all(|t| t.met.is_none()), "{targets:?}");
 }
 

@@ -24,6 +24,7 @@ use crate::xml::guid;
 ///
 /// # Safety
 /// `c` is null or a pointer returned by this module's instantiate functions and not yet freed.
+#[inline(always)]
 unsafe fn call<M: Model>(
     c: sys::fmi3Instance,
     function: &str,
