@@ -1579,10 +1579,7 @@ fn inputs_far_out_of_range_never_give_a_non_finite_real_with_ok() {
                     assert!(!messages.is_empty(), "{id}: a failure without a message");
                     caught += messages
                         .iter()
-                        .filter(|m| {
-                            m.text
-                                .contains("is not finite: the model left its range")
-                        })
+                        .filter(|m| m.text.contains("is not finite: the model left its range"))
                         .count();
                     break;
                 }
