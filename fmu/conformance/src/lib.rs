@@ -39,6 +39,15 @@ pub const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
 /// `fmi2Fatal`.
 pub const FATAL: sys::fmi2Status = sys::fmi2Status_fmi2Fatal;
 
+/// Whether the random call sequences run on the FMU `model_identifier`: every FMU, unless
+/// `FMU_CONFORMANCE_ONLY` names some, separated by commas (for long runs by hand, one FMU per
+/// process). The other FMUs are still loaded, for the foreign states they hand over.
+pub fn sequences_run_on(model_identifier: &str) -> bool {
+    std::env::var("FMU_CONFORMANCE_ONLY").map_or(true, |only| {
+        only.split(',').any(|id| id.trim() == model_identifier)
+    })
+}
+
 /// The name of a status, for assertion messages.
 pub fn status_name(status: sys::fmi2Status) -> &'static str {
     match status {

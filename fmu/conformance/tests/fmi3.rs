@@ -1006,6 +1006,10 @@ fn random_call_sequences_follow_a_model_of_the_state_machine() {
     let fmus = all_fmus3();
     let mut calls = 0;
     for (f, fmu) in fmus.iter().enumerate() {
+        if !fmu_conformance::sequences_run_on(fmu.id()) {
+            continue;
+        }
+        let began = std::time::Instant::now();
         let h = fmu.description.default_experiment.2.unwrap_or(1e-4);
         for k in 0..sequences {
             let sequence_seed = seed ^ ((f as u64) << 32) ^ k;
@@ -1034,9 +1038,11 @@ fn random_call_sequences_follow_a_model_of_the_state_machine() {
             }
             inst.capture().take();
         }
+        eprintln!(
+            "FMI 3.0 random sequences: {}: {sequences} sequences in {:.1} s",
+            fmu.id(),
+            began.elapsed().as_secs_f64()
+        );
     }
-    eprintln!(
-        "FMI 3.0 random sequences: {} sequences, {calls} calls checked",
-        sequences as usize * fmus.len()
-    );
+    eprintln!("FMI 3.0 random sequences: {calls} calls checked");
 }

@@ -13,8 +13,9 @@
 //!   happens.
 //!
 //! `FMU_CONFORMANCE_SEQUENCES` (default 400 per FMU) and `FMU_CONFORMANCE_CALLS` (default 80 per
-//! sequence) set the amount; `FMU_CONFORMANCE_SEED` (default 20261212) the base seed; a failure
-//! prints the seed of its sequence and the calls that led to it.
+//! sequence) set the amount; `FMU_CONFORMANCE_SEED` (default 20261212) the base seed;
+//! `FMU_CONFORMANCE_ONLY` (model identifiers, separated by commas) the FMUs, for long runs by hand.
+//! A failure prints the seed of its sequence and the calls that led to it.
 
 #![deny(clippy::undocumented_unsafe_blocks)]
 
@@ -913,7 +914,13 @@ fn random_call_sequences_get_legal_answers() {
     let started = std::time::Instant::now();
     let mut total_calls = 0;
     let mut phases: BTreeMap<String, usize> = BTreeMap::new();
+    let mut ran = 0;
     for (f, fmu) in fmus.iter().enumerate() {
+        if !fmu_conformance::sequences_run_on(fmu.id()) {
+            continue;
+        }
+        ran += 1;
+        let began = std::time::Instant::now();
         // A state and a blob of another FMU, to hand over as foreign ones.
         let other = &fmus[(f + 1) % fmus.len()];
         let owner = other.initialized("owner");
@@ -950,12 +957,17 @@ fn random_call_sequences_get_legal_answers() {
             }
         }
         owner.free_state(foreign_state);
+        eprintln!(
+            "random_call_sequences: {}: {sequences} sequences in {:.1} s",
+            fmu.id(),
+            began.elapsed().as_secs_f64()
+        );
     }
     eprintln!(
         "random_call_sequences: {} sequences ({sequences} per FMU x {} FMUs), {total_calls} calls in {:.1} s; \
          calls by state reached: {phases:?}",
-        sequences * fmus.len() as u64,
-        fmus.len(),
+        sequences * ran,
+        ran,
         started.elapsed().as_secs_f64()
     );
 }
