@@ -40,7 +40,7 @@ use crate::compare::{self, CONTROLLERS, METRIC_FROM, STEP};
 use fmi_cosim::error::Error;
 use fmi_cosim::loader::Fmu;
 use fmi_cosim::master::{System, load_fmus};
-use fmi_cosim::record::{CsvRecorder, MemoryRecorder};
+use fmi_cosim::record::{CsvRecorder, MemoryRecorder, NoRecorder};
 use fmi_cosim::scenario::{Scenario, Value};
 
 /// Model time of a full benchmark run [s] (200 000 steps).
@@ -76,6 +76,12 @@ const FMPY_OVER_PAMSIM_MIN: f64 = 50.0;
 const CSV_RUN_MAX: Duration = Duration::from_millis(100);
 /// The FMI 3.0 loop's stepping at most 10 % slower than the FMI 2.0 loop's.
 const FMI3_OVER_FMI2_MAX: f64 = 1.10;
+/// The built-in scenario recording every step to CSV at most 1.5 times the same loop recording
+/// nothing; the whole `pamsim run --out` process at most 1.3 times the loop's stepping.
+const EVERY_STEP_OVER_UNRECORDED_MAX: f64 = 1.5;
+const PROCESS_OVER_STEPPING_MAX: f64 = 1.3;
+/// What the every-step CSV run records beyond the built-in scenario's columns: with time, 8.
+const EVERY_STEP_EXTRA: [&str; 2] = ["controller.subsystem", "plant.F"];
 const SYNTHESIS_MAX: Duration = Duration::from_millis(50);
 
 /// Why the benchmark could not measure.
@@ -173,6 +179,9 @@ pub struct Options {
     /// Folder with `decay.c` and `decay.xml` for the master-overhead loop (the test suite's
     /// `runtime/cosim/tests/data`), or `None` to skip that loop.
     pub decay_dir: Option<PathBuf>,
+    /// The pamsim executable, to time the whole process of `pamsim run --out` on the built-in
+    /// scenario, or `None` to skip that.
+    pub pamsim: Option<PathBuf>,
 }
 
 /// Durations of repeated runs of one measurement.
@@ -246,6 +255,15 @@ pub struct Report {
     pub csv: Timing,
     /// Rows each CSV run wrote.
     pub csv_rows: u64,
+    /// The built-in scenario recording every step to CSV, with [`EVERY_STEP_EXTRA`] columns more.
+    pub every_step: Timing,
+    /// Rows and columns (with time) of each every-step run.
+    pub every_step_shape: (u64, usize),
+    /// The same loop recording nothing (no recorded point but the first and the last).
+    pub unrecorded: Timing,
+    /// The whole process `pamsim run --fmu-dir DIR --out FILE` (the built-in scenario), or why
+    /// it was not timed.
+    pub process: Result<Timing, String>,
     /// The plant alone over the NDOTS loop's command sequence, no FMI.
     pub plant: Timing,
     /// LMI synthesis of the four subsystems (the default design).
@@ -711,8 +729,25 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         Path::new("<built-in scenario>"),
         fmus.as_slice(),
     )?;
+    let mut every = csv_scenario.clone();
+    every.record_every = 1;
+    every
+        .record
+        .extend(EVERY_STEP_EXTRA.iter().map(|&r| r.to_owned()));
+    let every_system = System::build(&every, Path::new("<built-in scenario>"), fmus.as_slice())?;
+    let mut bare = csv_scenario.clone();
+    bare.record_every = steps.max(1);
+    let bare_system = System::build(&bare, Path::new("<built-in scenario>"), fmus.as_slice())?;
     let scratch = tempfile::tempdir().map_err(|e| Error::io(std::env::temp_dir(), e))?;
     let csv_path = scratch.path().join("bench.csv");
+    let recordings = Recordings {
+        every: &every_system,
+        bare: &bare_system,
+        csv_path: &csv_path,
+        pamsim: options.pamsim.as_deref(),
+        fmu_dir: dir,
+        stop: options.stop,
+    };
     let decay = match &options.decay_dir {
         Some(d) => build_decay(d, scratch.path()),
         None => Err("not asked for".to_owned()),
@@ -759,6 +794,12 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         })
         .collect();
     let mut csv = Timing::default();
+    let mut every_step = Timing::default();
+    let mut unrecorded = Timing::default();
+    let mut process: Result<Timing, String> = match &options.pamsim {
+        Some(_) => Ok(Timing::default()),
+        None => Err("no pamsim executable given".to_owned()),
+    };
     let mut fmpy_master_loop = None;
     let mut plant = Timing::default();
     let mut synthesis = Timing::default();
@@ -789,6 +830,18 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
             csv.runs.push(elapsed);
             plant.runs.push(plant_elapsed);
             synthesis.runs.push(synthesis_elapsed);
+        }
+        let (every, bare) = recordings.time_csv()?;
+        if counted {
+            every_step.runs.push(every);
+            unrecorded.runs.push(bare);
+        }
+        if let Ok(runs) = &mut process {
+            match recordings.time_process() {
+                Ok(d) if counted => runs.runs.push(d),
+                Ok(_) => {}
+                Err(why) => process = Err(why),
+            }
         }
     }
 
@@ -826,6 +879,14 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         loops: results,
         csv,
         csv_rows: csv_system.recorded_rows(),
+        every_step,
+        // The CSV has a time column before the labels.
+        every_step_shape: (
+            every_system.recorded_rows(),
+            every_system.labels().len() + 1,
+        ),
+        unrecorded,
+        process,
         plant,
         synthesis,
         master_loop: match decay {
@@ -925,6 +986,58 @@ fn time_model_exchange(
     }
     (way.y_final, way.max_error) = (y, max);
     Ok(())
+}
+
+/// The recording measurements: the built-in scenario recording every step to CSV and recording
+/// nothing, and the whole `pamsim run` process.
+struct Recordings<'a, 'f> {
+    every: &'a System<'f>,
+    bare: &'a System<'f>,
+    csv_path: &'a Path,
+    pamsim: Option<&'a Path>,
+    fmu_dir: &'a Path,
+    stop: f64,
+}
+
+impl Recordings<'_, '_> {
+    /// The every-step CSV run and the run recording nothing.
+    fn time_csv(&self) -> Result<(Duration, Duration), BenchError> {
+        let began = Instant::now();
+        let mut recorder = CsvRecorder::create(self.csv_path)?;
+        let outcome = self.every.run(&mut recorder);
+        recorder.finish()?;
+        outcome?;
+        let every = began.elapsed();
+        let began = Instant::now();
+        self.bare.run(&mut NoRecorder)?;
+        Ok((every, began.elapsed()))
+    }
+
+    /// `pamsim run --fmu-dir DIR --stop STOP --out FILE` as a process, from its start to its exit.
+    fn time_process(&self) -> Result<Duration, String> {
+        let exe = self.pamsim.ok_or("no pamsim executable given")?;
+        let began = Instant::now();
+        let out = std::process::Command::new(exe)
+            .arg("run")
+            .arg("--fmu-dir")
+            .arg(self.fmu_dir)
+            .arg("--stop")
+            .arg(self.stop.to_string())
+            .arg("--out")
+            .arg(self.csv_path)
+            .output()
+            .map_err(|e| format!("{}: {e}", exe.display()))?;
+        let elapsed = began.elapsed();
+        if out.status.success() {
+            Ok(elapsed)
+        } else {
+            Err(format!(
+                "pamsim run failed ({}): {}",
+                out.status,
+                String::from_utf8_lossy(&out.stderr).trim()
+            ))
+        }
+    }
 }
 
 /// One round of the other measurements: the built-in scenario recorded to CSV, the plant alone
@@ -1032,6 +1145,29 @@ pub fn targets(report: &Report) -> Vec<Target> {
         bound: format!("< {} s (20 s run)", CSV_RUN_MAX.as_secs_f64()),
         met: judged(csv < CSV_RUN_MAX),
     });
+    let (rows, columns) = report.every_step_shape;
+    let r = ratio(report.every_step.median(), report.unrecorded.median());
+    out.push(Target {
+        name: format!("NDOTS, CSV every step ({rows} rows, {columns} columns) / recording nothing"),
+        measured: format!("{r:.2}"),
+        bound: format!("<= {EVERY_STEP_OVER_UNRECORDED_MAX}"),
+        met: judged(r <= EVERY_STEP_OVER_UNRECORDED_MAX),
+    });
+    let ndots = report.loops.iter().find(|l| l.controller == "NDOTS");
+    let (measured, met) = match (&report.process, ndots) {
+        (Ok(p), Some(l)) => {
+            let r = ratio(p.median(), l.pamsim.stepping());
+            (format!("{r:.2}"), judged(r <= PROCESS_OVER_STEPPING_MAX))
+        }
+        (Err(why), _) => (format!("not run: {why}"), None),
+        (Ok(_), None) => ("not run: no NDOTS loop".to_owned(), None),
+    };
+    out.push(Target {
+        name: "`pamsim run --out`, whole process / NDOTS stepping".into(),
+        measured,
+        bound: format!("<= {PROCESS_OVER_STEPPING_MAX}"),
+        met,
+    });
     let s = report.synthesis.median();
     out.push(Target {
         name: "LMI synthesis, 4 subsystems".into(),
@@ -1121,6 +1257,28 @@ pub fn table(report: &Report) -> String {
         ms(csv),
         per_step(csv)
     );
+    let (rows, columns) = report.every_step_shape;
+    let every = report.every_step.median();
+    let _ = writeln!(
+        s,
+        "| NDOTS, CSV every step ({rows} rows, {columns} columns) | pamsim | {} | | | {} | | |",
+        ms(every),
+        per_step(every)
+    );
+    let bare = report.unrecorded.median();
+    let _ = writeln!(
+        s,
+        "| NDOTS, the same loop recording nothing | pamsim | {} | | | {} | | |",
+        ms(bare),
+        per_step(bare)
+    );
+    if let Ok(p) = &report.process {
+        let _ = writeln!(
+            s,
+            "| `pamsim run --fmu-dir DIR --out FILE` (built-in NDOTS scenario), whole process | pamsim | {} | | | | | |",
+            ms(p.median())
+        );
+    }
     let plant = report.plant.median();
     let _ = writeln!(
         s,

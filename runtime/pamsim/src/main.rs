@@ -420,6 +420,8 @@ fn bench_command(
                     .unwrap_or(Path::new("."))
                     .join("runtime/cosim/tests/data"),
             ),
+            // This very executable, run as a user runs it.
+            pamsim: std::env::current_exe().ok(),
         };
         let mut report = bench::run(&options, &mut |line| {
             let _ = writeln!(std::io::stderr(), "{line}");

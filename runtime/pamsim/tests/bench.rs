@@ -20,6 +20,7 @@ fn quick(fmpy: Option<FmpyRunner>) -> bench::Report {
         repeat: 1,
         fmpy,
         decay_dir: Some(workspace().join("runtime/cosim/tests/data")),
+        pamsim: Some(env!("CARGO_BIN_EXE_pamsim").into()),
     };
     bench::run(&options, &mut |_| {}).expect("the benchmark runs and its ways agree")
 }
@@ -98,8 +99,17 @@ fn direct_and_pamsim_agree_on_every_loop() {
     // The targets are stated for 20 s loops: a quick run reports them without a verdict.
     let targets = bench::targets(&report);
     // pamsim / direct for each of the three controllers, fmpy / pamsim, FMI 3.0 / FMI 2.0, the
-    // CSV run, the synthesis.
-    assert_eq!(targets.len(), 7, "{targets:?}");
+    // CSV run, the every-step CSV run, the whole process, the synthesis.
+    assert_eq!(targets.len(), 9, "{targets:?}");
+    // The every-step run wrote a row per communication point and a column per recorded signal
+    // with time; the whole process ran.
+    let steps = (QUICK_STOP / 1e-4).round() as u64;
+    assert_eq!(report.every_step_shape, (steps + 1, 8));
+    assert_eq!(report.every_step.runs.len(), 1);
+    assert_eq!(report.unrecorded.runs.len(), 1);
+    let process = report.process.as_ref().expect("pamsim run was timed");
+    assert_eq!(process.runs.len(), 1);
+    assert!(process.runs[0] > report.unrecorded.runs[0] / 2);
     for controller in ["PID", "TS", "NDOTS"] {
         let name = format!("{controller} stepping, pamsim / direct");
         assert!(
