@@ -67,18 +67,11 @@ impl Phase {
         self as u8
     }
 
+    /// The phase a serialized state names; no state is taken in the fatal state.
     fn from_code(code: u8) -> Option<Phase> {
-        [
-            Phase::Instantiated,
-            Phase::InitializationMode,
-            Phase::StepComplete,
-            Phase::Terminated,
-            Phase::Error,
-            Phase::EventMode,
-            Phase::ContinuousTimeMode,
-        ]
-        .into_iter()
-        .find(|p| p.code() == code)
+        Phase::ALL
+            .into_iter()
+            .find(|p| p.code() == code && *p != Phase::Fatal)
     }
 }
 
