@@ -1365,6 +1365,47 @@ fn fmu_states_round_trip_and_bad_ones_are_refused() {
 }
 
 #[test]
+fn a_state_taken_after_parameters_changed_in_initialization_mode_deserializes() {
+    // Found by a soak of 10^6 random call sequences: PamSensor built its sensor at a get in
+    // Initialization Mode, a later set gave cutoff its declared minimum 0 (in range, but no
+    // sensor can be built with it), and the FMU could not deserialize the state it had just
+    // serialized: it rebuilt the sensor from the variables instead of from what it had built.
+    // Every FMU must read back every state it writes, here with each Real parameter at its
+    // declared minimum after the outputs were computed.
+    for fmu in all_fmus() {
+        let id = fmu.id().to_owned();
+        let vars = &fmu.description.variables;
+        let reals: Vec<u32> = vars
+            .iter()
+            .filter(|v| v.ty == VarType::Real)
+            .map(|v| v.vr)
+            .collect();
+        let inst = fmu.instantiate("changed").unwrap();
+        assert_eq!(inst.setup(start(&inst), None), OK);
+        assert_eq!(inst.enter(), OK);
+        let mut before = vec![0.0; reals.len()];
+        assert_eq!(inst.get_reals(&reals, &mut before), OK, "{id}");
+        for v in vars.iter().filter(|v| {
+            v.ty == VarType::Real && v.causality == Causality::Parameter && v.min.is_some()
+        }) {
+            let min = v.min.unwrap_or_default();
+            assert_eq!(inst.set_real(v.vr, min), OK, "{id}: {} = {min}", v.name);
+        }
+        let state = inst.get_state().unwrap_or_else(|s| panic!("{id}: {s}"));
+        let blob = inst
+            .serialize(&state)
+            .unwrap_or_else(|s| panic!("{id}: {s}"));
+        let back = inst.deserialize(&blob);
+        let messages = inst.capture().take();
+        let back = back.unwrap_or_else(|s| panic!("{id}: deserialize: {s} {messages:?}"));
+        assert_eq!(inst.set_state(&back), OK, "{id}");
+        inst.free_state(back);
+        inst.free_state(state);
+        inst.free();
+    }
+}
+
+#[test]
 fn a_state_slot_that_holds_a_state_is_reused() {
     // Section 2.1.8: when *FMUstate is not NULL on input it is a state this FMU returned before,
     // and fmi2GetFMUstate / fmi2DeSerializeFMUstate overwrite it in place.

@@ -7,7 +7,7 @@ use std::fmt;
 
 const MAGIC: &[u8; 8] = b"PAMFMUST";
 /// Version of the serialized layout; bump it whenever the encoding of any model changes.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 const TRAILER_LEN: usize = 8;
 

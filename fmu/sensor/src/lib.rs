@@ -141,6 +141,15 @@ impl Model for PamSensor {
         let Some(sensor) = &self.sensor else {
             return;
         };
+        // The parameters the sensor was built with: in Initialization Mode, and in the error
+        // state after a failed exit from it, the variables may already hold others.
+        let p = sensor.params();
+        out.f64(p.resolution);
+        out.f64(p.noise_sd);
+        out.u64(p.seed);
+        out.f64(p.delay);
+        out.f64(p.cutoff);
+        out.u64(p.order as u64);
         let s = sensor.state();
         out.u64(s.history.len() as u64);
         for sample in &s.history {
@@ -158,11 +167,20 @@ impl Model for PamSensor {
         out.u64(s.word_pos as u64);
     }
 
-    fn restore(&mut self, values: &Values, input: &mut StateReader<'_>) -> Result<(), StateError> {
+    fn restore(&mut self, _values: &Values, input: &mut StateReader<'_>) -> Result<(), StateError> {
         if !input.bool("sensor present")? {
             self.sensor = None;
             return Ok(());
         }
+        let params = SensorParams {
+            resolution: input.f64("resolution")?,
+            noise_sd: input.f64("noise_sd")?,
+            seed: input.u64("seed")?,
+            delay: input.f64("delay")?,
+            cutoff: input.f64("cutoff")?,
+            order: usize::try_from(input.u64("order")?)
+                .map_err(|_| StateError::Malformed("filter order"))?,
+        };
         let len = input.u64("delay line length")?;
         if len == 0 {
             return Err(StateError::Malformed("empty delay line"));
@@ -196,7 +214,7 @@ impl Model for PamSensor {
             word_pos,
         };
         self.sensor = Some(
-            Sensor::with_state(read_params(values), state)
+            Sensor::with_state(params, state)
                 .map_err(|_| StateError::Malformed("sensor parameters"))?,
         );
         Ok(())
