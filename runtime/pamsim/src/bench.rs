@@ -1095,6 +1095,7 @@ fn ratio(a: Duration, b: Duration) -> f64 {
 pub fn targets(report: &Report) -> Vec<Target> {
     let full = report.stop == STOP;
     let judged = |met: bool| full.then_some(met);
+    let ndots = report.loops.iter().find(|l| l.controller == "NDOTS");
     let mut out = Vec::new();
     for l in &report.loops {
         let r = ratio(l.pamsim.stepping(), l.direct.stepping());
@@ -1105,7 +1106,6 @@ pub fn targets(report: &Report) -> Vec<Target> {
             met: judged(r <= PAMSIM_OVER_DIRECT_MAX),
         });
     }
-    let ndots = report.loops.iter().find(|l| l.controller == "NDOTS");
     if let Some(l) = ndots {
         let (measured, met) = match &l.fmpy {
             Some(f) => {
@@ -1153,7 +1153,6 @@ pub fn targets(report: &Report) -> Vec<Target> {
         bound: format!("<= {EVERY_STEP_OVER_UNRECORDED_MAX}"),
         met: judged(r <= EVERY_STEP_OVER_UNRECORDED_MAX),
     });
-    let ndots = report.loops.iter().find(|l| l.controller == "NDOTS");
     let (measured, met) = match (&report.process, ndots) {
         (Ok(p), Some(l)) => {
             let r = ratio(p.median(), l.pamsim.stepping());

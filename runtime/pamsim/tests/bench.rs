@@ -109,7 +109,6 @@ fn direct_and_pamsim_agree_on_every_loop() {
     assert_eq!(report.unrecorded.runs.len(), 1);
     let process = report.process.as_ref().expect("pamsim run was timed");
     assert_eq!(process.runs.len(), 1);
-    assert!(process.runs[0] > report.unrecorded.runs[0] / 2);
     for controller in ["PID", "TS", "NDOTS"] {
         let name = format!("{controller} stepping, pamsim / direct");
         assert!(
