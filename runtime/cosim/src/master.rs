@@ -19,8 +19,11 @@
 //! 2. the point is recorded and the metrics updated;
 //! 3. every instance steps from `t_n` to `t_n + h` (`fmi2DoStep`, `fmi3DoStep`).
 //!
-//! All buffers (value references, values, the recorded row) are allocated when the system is
-//! built, so a master step allocates nothing.
+//! The exchange is compiled when the system is built into a flat list of calls, each on a range
+//! of value references and a range of one array of values per type (the run's store), with the
+//! copies from the values read to the inputs they feed as pairs of positions in that array. The
+//! store and the recorded row are allocated when a run starts, so a master step allocates
+//! nothing.
 
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
@@ -61,49 +64,50 @@ impl Wire {
     }
 }
 
-/// Value references and values of one kind of transfer for one component.
+impl Wire {
+    /// Every wire type, in the order of [`Wire::index`].
+    const ALL: [Wire; 3] = [Wire::Real, Wire::Integer, Wire::Boolean];
+
+    /// Position of this type in per-type arrays.
+    const fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// Value references of one group of transfers of one component, by type. The values live in a
+/// run's [`Store`], where [`Layout`] gives each group its range.
 #[derive(Debug, Clone, Default)]
 struct Buffers {
     real_vr: Vec<u32>,
-    real: Vec<f64>,
     int_vr: Vec<u32>,
-    int: Vec<i32>,
     bool_vr: Vec<u32>,
-    boolean: Vec<bool>,
 }
 
 impl Buffers {
-    /// Adds `vr` (once) and returns its slot.
-    fn slot(&mut self, wire: Wire, vr: u32) -> usize {
+    /// The value references of type `wire`.
+    fn vrs(&self, wire: Wire) -> &[u32] {
         match wire {
-            Wire::Real => push_unique(&mut self.real_vr, &mut self.real, vr),
-            Wire::Integer => push_unique(&mut self.int_vr, &mut self.int, vr),
-            Wire::Boolean => push_unique(&mut self.bool_vr, &mut self.boolean, vr),
+            Wire::Real => &self.real_vr,
+            Wire::Integer => &self.int_vr,
+            Wire::Boolean => &self.bool_vr,
         }
     }
 
-    #[inline]
-    fn get(&self, wire: Wire, slot: usize) -> f64 {
-        match wire {
-            Wire::Real => self.real[slot],
-            Wire::Integer => f64::from(self.int[slot]),
-            Wire::Boolean => f64::from(u8::from(self.boolean[slot])),
-        }
+    /// Adds `vr` (once) and returns its slot.
+    fn slot(&mut self, wire: Wire, vr: u32) -> usize {
+        let vrs = match wire {
+            Wire::Real => &mut self.real_vr,
+            Wire::Integer => &mut self.int_vr,
+            Wire::Boolean => &mut self.bool_vr,
+        };
+        vrs.iter().position(|&v| v == vr).unwrap_or_else(|| {
+            vrs.push(vr);
+            vrs.len() - 1
+        })
     }
 
     fn is_empty(&self) -> bool {
         self.real_vr.is_empty() && self.int_vr.is_empty() && self.bool_vr.is_empty()
-    }
-}
-
-fn push_unique<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32) -> usize {
-    match vrs.iter().position(|&v| v == vr) {
-        Some(i) => i,
-        None => {
-            vrs.push(vr);
-            values.push(T::default());
-            vrs.len() - 1
-        }
     }
 }
 
@@ -177,6 +181,220 @@ enum Source {
     Inputs,
 }
 
+/// Where a value lives in a run's [`Store`].
+#[derive(Debug, Clone, Copy)]
+struct Flat {
+    wire: Wire,
+    pos: usize,
+}
+
+/// The values a run exchanges: one array per type, in which every group of every component
+/// holds the range [`Layout`] gives it. Allocated once per run; the loop only indexes it.
+#[derive(Debug)]
+struct Store {
+    real: Vec<f64>,
+    int: Vec<i32>,
+    boolean: Vec<bool>,
+}
+
+impl Store {
+    fn new(len: [usize; 3]) -> Store {
+        Store {
+            real: vec![0.0; len[Wire::Real.index()]],
+            int: vec![0; len[Wire::Integer.index()]],
+            boolean: vec![false; len[Wire::Boolean.index()]],
+        }
+    }
+
+    #[inline]
+    fn value(&self, at: Flat) -> f64 {
+        match at.wire {
+            Wire::Real => self.real[at.pos],
+            Wire::Integer => f64::from(self.int[at.pos]),
+            Wire::Boolean => f64::from(u8::from(self.boolean[at.pos])),
+        }
+    }
+}
+
+/// Where each group's values start in a [`Store`], per component, group ([`BEFORE`] and
+/// [`AFTER`] for reads, [`EARLY`] and [`LATE`] for inputs) and type ([`Wire::index`]). A group
+/// of reads holds the values read at every point, then those read only for the record, so
+/// that a recorded point reads both with one call.
+#[derive(Debug, Clone, Default)]
+struct Layout {
+    reads: Vec<[[usize; 3]; 2]>,
+    inputs: Vec<[[usize; 3]; 2]>,
+    len: [usize; 3],
+}
+
+impl Layout {
+    fn of(comps: &[Comp]) -> Layout {
+        let mut layout = Layout::default();
+        for c in comps {
+            let mut reads = [[0; 3]; 2];
+            let mut inputs = [[0; 3]; 2];
+            for group in 0..2 {
+                for wire in Wire::ALL {
+                    let w = wire.index();
+                    reads[group][w] = layout.len[w];
+                    layout.len[w] +=
+                        c.reads[group].vrs(wire).len() + c.recorded[group].vrs(wire).len();
+                    inputs[group][w] = layout.len[w];
+                    layout.len[w] += c.inputs[group].vrs(wire).len();
+                }
+            }
+            layout.reads.push(reads);
+            layout.inputs.push(inputs);
+        }
+        layout
+    }
+
+    /// Where the value of `slot` lives.
+    fn flat(&self, comps: &[Comp], slot: &Slot) -> Flat {
+        let (w, group) = (slot.wire.index(), slot.phase);
+        let pos = match slot.source {
+            Source::Reads => self.reads[slot.comp][group][w] + slot.index,
+            Source::Recorded => {
+                self.reads[slot.comp][group][w]
+                    + comps[slot.comp].reads[group].vrs(slot.wire).len()
+                    + slot.index
+            }
+            Source::Inputs => self.inputs[slot.comp][group][w] + slot.index,
+        };
+        Flat {
+            wire: slot.wire,
+            pos,
+        }
+    }
+}
+
+/// One FMI call of the exchange at a communication point, on component `comp`, with the value
+/// references `vrs..` of [`Program::vrs`] and the values from `at` in the [`Store`].
+#[derive(Debug, Clone, Copy)]
+enum Op {
+    /// Reads `every` values at every point, `all` (those and the ones for the record) at a
+    /// recorded point.
+    Get {
+        comp: usize,
+        wire: Wire,
+        vrs: usize,
+        every: usize,
+        all: usize,
+        at: usize,
+    },
+    /// Copies the values of [`Program::copies`] `copies.0..copies.1` (from, to) within the
+    /// store, then sets the `n` inputs.
+    Set {
+        comp: usize,
+        wire: Wire,
+        vrs: usize,
+        n: usize,
+        at: usize,
+        copies: (usize, usize),
+    },
+    /// [`Component::begin_exchange`], at every point (`always`) or at recorded ones.
+    Begin { comp: usize, always: bool },
+    /// [`Component::end_exchange`], likewise.
+    End { comp: usize, always: bool },
+}
+
+/// The exchange of [`plan`] as the loop runs it: a flat list of calls, each on ranges of the
+/// value references here and of a run's [`Store`], with the copies from reads to inputs.
+#[derive(Debug, Clone, Default)]
+struct Program {
+    ops: Vec<Op>,
+    vrs: Vec<u32>,
+    copies: Vec<(usize, usize)>,
+}
+
+impl Program {
+    fn compile(comps: &[Comp], plan: &[(usize, Action)], layout: &Layout) -> Program {
+        let mut p = Program::default();
+        for &(ci, action) in plan {
+            let c = &comps[ci];
+            // The Event Mode frame of an FMI 3.0 component read after its inputs are set.
+            let frame = if !c.event_mode() {
+                None
+            } else if !c.reads[AFTER].is_empty() {
+                Some(true)
+            } else if !c.recorded[AFTER].is_empty() {
+                Some(false)
+            } else {
+                None
+            };
+            match action {
+                Action::ReadBefore | Action::ReadAfter => {
+                    let group = if action == Action::ReadBefore {
+                        BEFORE
+                    } else {
+                        AFTER
+                    };
+                    for wire in Wire::ALL {
+                        let (every, recorded) =
+                            (c.reads[group].vrs(wire), c.recorded[group].vrs(wire));
+                        if every.is_empty() && recorded.is_empty() {
+                            continue;
+                        }
+                        p.ops.push(Op::Get {
+                            comp: ci,
+                            wire,
+                            vrs: p.vrs.len(),
+                            every: every.len(),
+                            all: every.len() + recorded.len(),
+                            at: layout.reads[ci][group][wire.index()],
+                        });
+                        p.vrs.extend(every.iter().chain(recorded));
+                    }
+                    if action == Action::ReadAfter
+                        && let Some(always) = frame
+                    {
+                        p.ops.push(Op::End { comp: ci, always });
+                    }
+                }
+                Action::SetEarly | Action::SetLate => {
+                    let group = if action == Action::SetEarly {
+                        if let Some(always) = frame {
+                            p.ops.push(Op::Begin { comp: ci, always });
+                        }
+                        EARLY
+                    } else {
+                        LATE
+                    };
+                    let sources = &c.input_src[group];
+                    for wire in Wire::ALL {
+                        let vrs = c.inputs[group].vrs(wire);
+                        if vrs.is_empty() {
+                            continue;
+                        }
+                        let at = layout.inputs[ci][group][wire.index()];
+                        let from = match wire {
+                            Wire::Real => &sources.real,
+                            Wire::Integer => &sources.int,
+                            Wire::Boolean => &sources.boolean,
+                        };
+                        let first = p.copies.len();
+                        p.copies.extend(
+                            from.iter()
+                                .enumerate()
+                                .map(|(k, s)| (layout.flat(comps, s).pos, at + k)),
+                        );
+                        p.ops.push(Op::Set {
+                            comp: ci,
+                            wire,
+                            vrs: p.vrs.len(),
+                            n: vrs.len(),
+                            at,
+                            copies: (first, p.copies.len()),
+                        });
+                        p.vrs.extend(vrs);
+                    }
+                }
+            }
+        }
+        p
+    }
+}
+
 /// A start value to set before initialization.
 #[derive(Debug, Clone)]
 enum Param {
@@ -240,13 +458,6 @@ impl Comp<'_> {
         }
     }
 
-    /// Whether this component exchanges in Event Mode at a point (`recorded`: a recorded one):
-    /// an FMI 3.0 co-simulation component read after its inputs were set.
-    fn frames(&self, recorded: bool) -> bool {
-        self.event_mode()
-            && (!self.reads[AFTER].is_empty() || (recorded && !self.recorded[AFTER].is_empty()))
-    }
-
     /// Whether an FMI 3.0 co-simulation instance of this component is made with
     /// `eventModeUsed`: it has values read after its inputs are set.
     fn event_mode(&self) -> bool {
@@ -256,12 +467,13 @@ impl Comp<'_> {
     }
 }
 
-/// A tracking-error metric, resolved.
+/// A tracking-error metric, resolved: its values by [`Slot`] while the system is built, then
+/// by [`Flat`] position.
 #[derive(Debug, Clone)]
-struct MetricPlan {
+struct MetricPlan<At = Flat> {
     name: String,
-    reference: Slot,
-    signal: Slot,
+    reference: At,
+    signal: At,
     first_step: u64,
 }
 
@@ -305,8 +517,11 @@ pub struct System<'f> {
     steps: u64,
     record_every: u64,
     labels: Vec<String>,
-    probes: Vec<Slot>,
+    probes: Vec<Flat>,
     metrics: Vec<MetricPlan>,
+    /// The exchange as the loop runs it, and the sizes of a run's [`Store`].
+    program: Program,
+    store: [usize; 3],
 }
 
 /// Where [`System::build`] finds the FMU of a component path.
@@ -358,6 +573,18 @@ impl<'f> System<'f> {
         let metrics = metric_plans(&mut comps, scenario, origin)?;
         let (labels, probes) = probes(&mut comps, scenario, origin)?;
         let plan = plan(&comps).map_err(bad)?;
+        let layout = Layout::of(&comps);
+        let program = Program::compile(&comps, &plan, &layout);
+        let probes = probes.iter().map(|s| layout.flat(&comps, s)).collect();
+        let metrics = metrics
+            .into_iter()
+            .map(|m| MetricPlan {
+                reference: layout.flat(&comps, &m.reference),
+                signal: layout.flat(&comps, &m.signal),
+                name: m.name,
+                first_step: m.first_step,
+            })
+            .collect();
         Ok(System {
             origin: origin.to_owned(),
             comps,
@@ -370,6 +597,8 @@ impl<'f> System<'f> {
             labels,
             probes,
             metrics,
+            program,
+            store: layout.len,
         })
     }
 
@@ -493,6 +722,7 @@ impl<'f> System<'f> {
         let began = Instant::now();
         logging::clear_messages();
         let mut live = self.prepare(kept)?;
+        let mut store = Store::new(self.store);
         recorder
             .begin(&self.labels)
             .map_err(|e| Error::io(recorder.path(), e))?;
@@ -501,10 +731,10 @@ impl<'f> System<'f> {
         for n in 0..=self.steps {
             let t = self.start + n as f64 * self.step;
             let recorded_step = n.is_multiple_of(self.record_every) || n == self.steps;
-            self.exchange(&mut live, t, recorded_step)?;
+            self.exchange(&mut live, &mut store, t, recorded_step)?;
             if recorded_step {
-                for (value, probe) in row.iter_mut().zip(&self.probes) {
-                    *value = slot_value(&live, probe);
+                for (value, &probe) in row.iter_mut().zip(&self.probes) {
+                    *value = store.value(probe);
                 }
                 recorder
                     .row(t, &row)
@@ -512,7 +742,7 @@ impl<'f> System<'f> {
             }
             for (plan, (max, sum_sq, count)) in self.metrics.iter().zip(acc.iter_mut()) {
                 if n >= plan.first_step {
-                    let e = slot_value(&live, &plan.reference) - slot_value(&live, &plan.signal);
+                    let e = store.value(plan.reference) - store.value(plan.signal);
                     *max = max.max(e.abs());
                     *sum_sq += e * e;
                     *count += 1;
@@ -633,12 +863,7 @@ impl<'f> System<'f> {
                 &comp.name,
                 self.start,
             )?;
-            live.push(Live {
-                instance,
-                inputs: comp.inputs.clone(),
-                reads: comp.reads.clone(),
-                recorded: comp.recorded.clone(),
-            });
+            live.push(Live { instance });
         }
         for (live, comp) in live.iter_mut().zip(&self.comps) {
             check(live.instance.exit_initialization(), &comp.name, self.start)?;
@@ -646,75 +871,91 @@ impl<'f> System<'f> {
         Ok(live)
     }
 
-    /// Step 1 of the master algorithm at communication point `t`; `recorded`: this point is
-    /// recorded.
+    /// Step 1 of the master algorithm at communication point `t`, with the values in `store`;
+    /// `recorded`: this point is recorded.
     #[inline]
-    fn exchange(&self, live: &mut [Live], t: f64, recorded: bool) -> Result<(), Error> {
-        for &(ci, action) in &self.plan {
-            let comp = &self.comps[ci];
-            match action {
-                Action::ReadBefore => {
-                    let l = &mut live[ci];
-                    get(&mut *l.instance, &mut l.reads[BEFORE], &comp.name, t)?;
-                    if recorded {
-                        get(&mut *l.instance, &mut l.recorded[BEFORE], &comp.name, t)?;
+    fn exchange(
+        &self,
+        live: &mut [Live],
+        store: &mut Store,
+        t: f64,
+        recorded: bool,
+    ) -> Result<(), Error> {
+        let p = &self.program;
+        for op in &p.ops {
+            match *op {
+                Op::Get {
+                    comp,
+                    wire,
+                    vrs,
+                    every,
+                    all,
+                    at,
+                } => {
+                    let n = if recorded { all } else { every };
+                    if n == 0 {
+                        continue;
+                    }
+                    let vrs = &p.vrs[vrs..vrs + n];
+                    let instance = &mut *live[comp].instance;
+                    let called = match wire {
+                        Wire::Real => instance.get_real(vrs, &mut store.real[at..at + n]),
+                        Wire::Integer => instance.get_integer(vrs, &mut store.int[at..at + n]),
+                        Wire::Boolean => instance.get_boolean(vrs, &mut store.boolean[at..at + n]),
+                    };
+                    check(called, &self.comps[comp].name, t)?;
+                }
+                Op::Set {
+                    comp,
+                    wire,
+                    vrs,
+                    n,
+                    at,
+                    copies,
+                } => {
+                    let copies = &p.copies[copies.0..copies.1];
+                    let vrs = &p.vrs[vrs..vrs + n];
+                    let instance = &mut *live[comp].instance;
+                    // Connections join variables of one type: a copy stays in one array.
+                    let called = match wire {
+                        Wire::Real => {
+                            copy(&mut store.real, copies);
+                            instance.set_real(vrs, &store.real[at..at + n])
+                        }
+                        Wire::Integer => {
+                            copy(&mut store.int, copies);
+                            instance.set_integer(vrs, &store.int[at..at + n])
+                        }
+                        Wire::Boolean => {
+                            copy(&mut store.boolean, copies);
+                            instance.set_boolean(vrs, &store.boolean[at..at + n])
+                        }
+                    };
+                    check(called, &self.comps[comp].name, t)?;
+                }
+                Op::Begin { comp, always } => {
+                    if always || recorded {
+                        let called = live[comp].instance.begin_exchange(t);
+                        check(called, &self.comps[comp].name, t)?;
                     }
                 }
-                Action::SetEarly => {
-                    if comp.frames(recorded) {
-                        check(live[ci].instance.begin_exchange(t), &comp.name, t)?;
-                    }
-                    self.set_inputs(live, ci, EARLY, t)?;
-                }
-                Action::SetLate => self.set_inputs(live, ci, LATE, t)?,
-                Action::ReadAfter => {
-                    let l = &mut live[ci];
-                    get(&mut *l.instance, &mut l.reads[AFTER], &comp.name, t)?;
-                    if recorded {
-                        get(&mut *l.instance, &mut l.recorded[AFTER], &comp.name, t)?;
-                    }
-                    if comp.frames(recorded) {
-                        check(l.instance.end_exchange(t), &comp.name, t)?;
+                Op::End { comp, always } => {
+                    if always || recorded {
+                        let called = live[comp].instance.end_exchange(t);
+                        check(called, &self.comps[comp].name, t)?;
                     }
                 }
             }
         }
         Ok(())
     }
+}
 
-    /// Sets the inputs of `group` of component `ci` from the values they come from.
-    fn set_inputs(&self, live: &mut [Live], ci: usize, group: usize, t: f64) -> Result<(), Error> {
-        let comp = &self.comps[ci];
-        // Connections join variables of one type, so a source is a read of the input's type.
-        let src = &comp.input_src[group];
-        for (k, s) in src.real.iter().enumerate() {
-            let v = live[s.comp].reads[s.phase].real[s.index];
-            live[ci].inputs[group].real[k] = v;
-        }
-        for (k, s) in src.int.iter().enumerate() {
-            let v = live[s.comp].reads[s.phase].int[s.index];
-            live[ci].inputs[group].int[k] = v;
-        }
-        for (k, s) in src.boolean.iter().enumerate() {
-            let v = live[s.comp].reads[s.phase].boolean[s.index];
-            live[ci].inputs[group].boolean[k] = v;
-        }
-        let l = &mut live[ci];
-        let b = &l.inputs[group];
-        if !b.real_vr.is_empty() {
-            check(l.instance.set_real(&b.real_vr, &b.real), &comp.name, t)?;
-        }
-        if !b.int_vr.is_empty() {
-            check(l.instance.set_integer(&b.int_vr, &b.int), &comp.name, t)?;
-        }
-        if !b.bool_vr.is_empty() {
-            check(
-                l.instance.set_boolean(&b.bool_vr, &b.boolean),
-                &comp.name,
-                t,
-            )?;
-        }
-        Ok(())
+/// Copies `values[from]` to `values[to]` for each pair.
+#[inline]
+fn copy<T: Copy>(values: &mut [T], pairs: &[(usize, usize)]) {
+    for &(from, to) in pairs {
+        values[to] = values[from];
     }
 }
 
@@ -741,34 +982,6 @@ impl Instances<'_> {
 #[derive(Debug)]
 struct Live {
     instance: Box<dyn Component>,
-    inputs: [Buffers; 2],
-    reads: [Buffers; 2],
-    recorded: [Buffers; 2],
-}
-
-#[inline]
-fn slot_value(live: &[Live], slot: &Slot) -> f64 {
-    let l = &live[slot.comp];
-    match slot.source {
-        Source::Reads => l.reads[slot.phase].get(slot.wire, slot.index),
-        Source::Recorded => l.recorded[slot.phase].get(slot.wire, slot.index),
-        Source::Inputs => l.inputs[slot.phase].get(slot.wire, slot.index),
-    }
-}
-
-#[inline]
-fn get(instance: &mut dyn Component, b: &mut Buffers, name: &str, t: f64) -> Result<(), Error> {
-    // Empty groups make no call.
-    if !b.real_vr.is_empty() {
-        check(instance.get_real(&b.real_vr, &mut b.real), name, t)?;
-    }
-    if !b.int_vr.is_empty() {
-        check(instance.get_integer(&b.int_vr, &mut b.int), name, t)?;
-    }
-    if !b.bool_vr.is_empty() {
-        check(instance.get_boolean(&b.bool_vr, &mut b.boolean), name, t)?;
-    }
-    Ok(())
 }
 
 /// Turns the result of a component call into the run's; OK and Warning continue, anything else
@@ -1153,7 +1366,7 @@ fn metric_plans(
     comps: &mut [Comp],
     scenario: &Scenario,
     origin: &Path,
-) -> Result<Vec<MetricPlan>, Error> {
+) -> Result<Vec<MetricPlan<Slot>>, Error> {
     let bad = |problem| Error::scenario(origin, problem);
     let (start, stop, step) = (scenario.start, scenario.stop, scenario.step);
     let mut metrics = Vec::with_capacity(scenario.metrics.len());
