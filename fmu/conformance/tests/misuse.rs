@@ -1405,6 +1405,89 @@ fn a_state_taken_after_parameters_changed_in_initialization_mode_deserializes() 
     }
 }
 
+/// Initializes `inst` from the instantiated state with the Real parameters `params` set, and
+/// returns the status of fmi2ExitInitializationMode, then every Real after it and after 3
+/// steps (as bits; empty when the exit failed).
+fn initialized_reals(inst: &Instance<'_>, params: &[(u32, f64)]) -> (Status, Vec<u64>) {
+    let id = inst.fmu.id();
+    let reals: Vec<u32> = inst
+        .fmu
+        .description
+        .variables
+        .iter()
+        .filter(|v| v.ty == VarType::Real)
+        .map(|v| v.vr)
+        .collect();
+    assert_eq!(inst.setup(start(inst), None), OK, "{id}");
+    for &(vr, value) in params {
+        assert_eq!(inst.set_real(vr, value), OK, "{id}: vr {vr} = {value}");
+    }
+    assert_eq!(inst.enter(), OK, "{id}");
+    let exit = inst.exit();
+    if exit != OK {
+        return (exit, Vec::new());
+    }
+    let mut values = vec![0.0; reals.len()];
+    assert_eq!(inst.get_reals(&reals, &mut values), OK, "{id}");
+    let mut bits: Vec<u64> = values.iter().map(|x| x.to_bits()).collect();
+    bits.extend(outputs_after_steps(inst, 3, h(inst)));
+    (exit, bits)
+}
+
+#[test]
+fn a_reset_instance_computes_what_a_new_one_does() {
+    // Section 2.1.6: fmi2Reset puts the instance back in the state after instantiation.
+    // TsController and NdotsController keep their synthesised law across a reset, with the
+    // design it came from, and synthesise again only for another design. Every FMU, reset and
+    // initialized again with a parameter changed and then at its start values, must give every
+    // Real bit for bit as a new instance with the same parameters does. The parameter is the
+    // decay rate alpha where there is one (it changes the gains), else the first Real parameter.
+    for fmu in all_fmus() {
+        let id = fmu.id().to_owned();
+        let vars = &fmu.description.variables;
+        let params = |v: &&fmu_conformance::ScalarVariable| {
+            v.ty == VarType::Real && v.causality == Causality::Parameter
+        };
+        let Some(var) = vars
+            .iter()
+            .filter(params)
+            .find(|v| v.name == "alpha")
+            .or_else(|| vars.iter().find(params))
+        else {
+            continue;
+        };
+        let changed = [(var.vr, other_valid_value(var))];
+        let fresh = |params: &[(u32, f64)]| {
+            let inst = fmu.instantiate("fresh").unwrap();
+            let got = initialized_reals(&inst, params);
+            inst.free();
+            got
+        };
+        let (with_change, at_start) = (fresh(&changed), fresh(&[]));
+        assert_eq!(at_start.0, OK, "{id}: {:?}", at_start);
+        if var.name == "alpha" {
+            assert_eq!(with_change.0, OK, "{id}");
+            assert_ne!(with_change, at_start, "{id}: alpha changes nothing");
+        }
+        let inst = fmu.instantiate("reset").unwrap();
+        for (params, want, what) in [
+            (&changed[..], &with_change, "changed"),
+            (&[][..], &at_start, "back at the start values"),
+            (&changed[..], &with_change, "changed again"),
+            (&[][..], &at_start, "at the start values again"),
+        ] {
+            let got = initialized_reals(&inst, params);
+            assert!(
+                got == *want,
+                "{id}: {} {what}: a reset instance differs from a new one",
+                var.name
+            );
+            assert_eq!(inst.reset(), OK, "{id}");
+        }
+        inst.free();
+    }
+}
+
 #[test]
 fn a_state_slot_that_holds_a_state_is_reused() {
     // Section 2.1.8: when *FMUstate is not NULL on input it is a state this FMU returned before,

@@ -256,37 +256,50 @@ pub trait LawDesign: Copy + PartialEq {
     fn synthesize(&self) -> Result<TsLaw, ModelError>;
 }
 
-/// A design and the law synthesised from it, once there is one.
+/// A design and the law synthesised from it, once there is one; and the law of before the last
+/// reset, kept for a design that comes back.
 #[derive(Clone, Debug)]
-pub struct Synthesis<D>(Option<(D, TsLaw)>);
+pub struct Synthesis<D> {
+    current: Option<(D, TsLaw)>,
+    kept: Option<(D, TsLaw)>,
+}
 
 impl<D: LawDesign> Synthesis<D> {
     /// No design yet.
     pub const fn new() -> Self {
-        Synthesis(None)
+        Synthesis {
+            current: None,
+            kept: None,
+        }
     }
 
-    /// The law for the parameters in `values`, re-synthesised only when they changed.
-    pub fn law_for(&mut self, values: &Values) -> Result<&TsLaw, ModelError> {
+    /// The law for the parameters in `values`, re-synthesised only when they differ from those
+    /// of the law in use, and of the law kept from before a reset: the synthesis is
+    /// deterministic, so a law kept for an equal design is the one a new synthesis would give,
+    /// bit for bit. On failure there is no law in use.
+    pub fn law_for(&mut self, values: &Values) -> Result<(&D, &TsLaw), ModelError> {
         let design = D::from_values(values);
-        let current = match self.0.take() {
-            Some((d, law)) if d == design => (d, law),
-            _ => (design, design.synthesize()?),
+        let same = |kept: &mut Option<(D, TsLaw)>| kept.take_if(|(d, _)| *d == design);
+        let found = same(&mut self.current).or_else(|| same(&mut self.kept));
+        let current = match found {
+            Some(current) => current,
+            None => (design, design.synthesize()?),
         };
-        Ok(&self.0.insert(current).1)
+        let (design, law) = self.current.insert(current);
+        Ok((design, law))
     }
 
-    /// Synthesises the law for the parameters in force, whatever the design was.
-    pub fn renew(&mut self, values: &Values) -> Result<(&D, &TsLaw), ModelError> {
-        let design = D::from_values(values);
-        let law = design.synthesize()?;
-        let (design, law) = self.0.insert((design, law));
-        Ok((design, law))
+    /// Back to no design (`fmi2Reset`), keeping the law for [`Synthesis::law_for`]: a sweep that
+    /// resets an instance and initializes it with the same design again does not synthesise.
+    pub fn reset(&mut self) {
+        if let Some(current) = self.current.take() {
+            self.kept = Some(current);
+        }
     }
 
     /// The design and its law; an error before initialization has ended.
     pub fn get(&self) -> Result<(&D, &TsLaw), ModelError> {
-        self.0
+        self.current
             .as_ref()
             .map(|(d, law)| (d, law))
             .ok_or_else(|| ModelError::new(format!("{}: no gains", D::MODEL)))
@@ -294,23 +307,27 @@ impl<D: LawDesign> Synthesis<D> {
 
     /// Writes whether there is a law; its design is in the variable values.
     pub fn save(&self, out: &mut StateWriter) {
-        out.bool(self.0.is_some());
+        out.bool(self.current.is_some());
     }
 
-    /// Reads back what [`Synthesis::save`] wrote and synthesises the law again from the restored
-    /// parameters. Once initialization has ended those are the parameters the law was made from
-    /// (they are fixed), so the law is the same bit for bit. Before, or in the error state after
-    /// a failed initialization, the law is synthesised again from the parameters before it is
-    /// used; a design that fails there is left out here instead of refusing the whole state.
+    /// Reads back what [`Synthesis::save`] wrote and gives the law for the restored parameters:
+    /// the one in use or kept when its design is the same (a state restored into the instance it
+    /// came from), else a new synthesis. Once initialization has ended those are the parameters the
+    /// law was made from (they are fixed), so the law is the same bit for bit. Before, or in the
+    /// error state after a failed initialization, the parameters may have changed since the
+    /// last synthesis: the law is made again from them before it is used, and a design that
+    /// fails here is left out instead of refusing the whole state (such a state then serializes
+    /// again without a law, as the instance would have before that synthesis).
     pub fn restore(
         &mut self,
         values: &Values,
         input: &mut StateReader<'_>,
     ) -> Result<(), StateError> {
-        self.0 = None;
         if input.bool("design present")? {
-            let design = D::from_values(values);
-            self.0 = design.synthesize().ok().map(|law| (design, law));
+            // On failure there is no law in use, as the doc says.
+            let _ = self.law_for(values);
+        } else if let Some(current) = self.current.take() {
+            self.kept = Some(current);
         }
         Ok(())
     }

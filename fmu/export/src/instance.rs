@@ -674,7 +674,7 @@ impl<M: Model> Instance<M> {
         self.time = 0.0;
         self.stop_time = None;
         self.values = Values::from_table(M::INFO.variables);
-        self.model = M::new();
+        self.model.reset();
         self.stale = true;
         self.calculated_unchecked = true;
         Ok(())

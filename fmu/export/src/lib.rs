@@ -181,8 +181,16 @@ pub trait Model: Clone + Send + 'static {
     /// The model's description and variable table.
     const INFO: &'static ModelInfo;
 
-    /// A fresh instance, before any parameter is set (`fmi2Instantiate`, `fmi2Reset`).
+    /// A fresh instance, before any parameter is set (`fmi2Instantiate`).
     fn new() -> Self;
+
+    /// Back to what [`Model::new`] gives (`fmi2Reset`, `fmi3Reset`). A model may keep, out of
+    /// sight, what is a pure function of its parameters and checked against them before use
+    /// (the synthesised gains, kept with the design they came from), so that an instance reset
+    /// and initialized again with the same parameters does not compute it again.
+    fn reset(&mut self) {
+        *self = Self::new();
+    }
 
     /// Computes the outputs and calculated parameters in initialization mode, at the start time,
     /// from the parameters and inputs set so far, so that masters may read them before the first

@@ -58,16 +58,26 @@ impl Model for TsController {
         }
     }
 
+    /// A new controller that keeps the synthesised law for a design that comes back.
+    fn reset(&mut self) {
+        let mut synthesis = std::mem::take(&mut self.synthesis);
+        synthesis.reset();
+        *self = TsController {
+            synthesis,
+            ..Self::new()
+        };
+    }
+
     fn init_outputs(&mut self, values: &mut Values, _time: f64) -> Result<(), ModelError> {
         self.pressure.take(values);
-        let law = self.synthesis.law_for(values)?;
+        let (_, law) = self.synthesis.law_for(values)?;
         ts::write_design(law, values);
         ts::write_outputs(law, 0.0, &self.pressure, values);
         Ok(())
     }
 
     fn exit_initialization(&mut self, values: &mut Values, log: &Log) -> Result<(), ModelError> {
-        let (design, law) = self.synthesis.renew(values)?;
+        let (design, law) = self.synthesis.law_for(values)?;
         ts::log_gains(log, Design::MODEL, law, &design.0);
         ts::write_design(law, values);
         self.pressure.take(values);
