@@ -1489,6 +1489,48 @@ fn a_reset_instance_computes_what_a_new_one_does() {
 }
 
 #[test]
+fn a_huge_parameter_never_leaves_a_non_finite_real_after_initialization() {
+    // Found by a soak of 10^5 random call sequences of NdotsController: B20 = 1e300 (in range)
+    // made the exit of Initialization Mode succeed with the calculated parameter paper_P4_eig =
+    // -inf, and a get in Terminated, a legal call, then failed. For every FMU and every Real
+    // parameter set to 1e300 where its range allows: either the exit fails, or after it and
+    // after fmi2Terminate every Real reads back finite with fmi2OK.
+    for fmu in all_fmus() {
+        let id = fmu.id().to_owned();
+        let vars = &fmu.description.variables;
+        let reals: Vec<u32> = vars
+            .iter()
+            .filter(|v| v.ty == VarType::Real)
+            .map(|v| v.vr)
+            .collect();
+        for v in vars.iter().filter(|v| {
+            v.ty == VarType::Real
+                && v.causality == Causality::Parameter
+                && v.max.is_none_or(|max| max >= 1e300)
+        }) {
+            let inst = fmu.instantiate("huge").unwrap();
+            assert_eq!(inst.setup(start(&inst), None), OK, "{id}");
+            assert_eq!(inst.enter(), OK, "{id}");
+            assert_eq!(inst.set_real(v.vr, 1e300), OK, "{id}: {} = 1e300", v.name);
+            if inst.exit() == OK {
+                assert_eq!(inst.terminate(), OK, "{id}");
+                let mut values = vec![0.0; reals.len()];
+                let status = inst.get_reals(&reals, &mut values);
+                assert_eq!(
+                    status,
+                    OK,
+                    "{id}: {} = 1e300: {:?}",
+                    v.name,
+                    inst.capture().take()
+                );
+                assert!(values.iter().all(|x| x.is_finite()), "{id}: {}", v.name);
+            }
+            inst.free();
+        }
+    }
+}
+
+#[test]
 fn a_state_slot_that_holds_a_state_is_reused() {
     // Section 2.1.8: when *FMUstate is not NULL on input it is a state this FMU returned before,
     // and fmi2GetFMUstate / fmi2DeSerializeFMUstate overwrite it in place.

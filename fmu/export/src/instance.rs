@@ -659,6 +659,16 @@ impl<M: Model> Instance<M> {
         } else {
             Phase::StepComplete
         };
+        // A calculated parameter the model left not finite fails the exit here: in Terminated,
+        // where no refresh checks it again, a get would otherwise find it (found by a soak of
+        // NdotsController: B20 = 1e300 gave paper_P4_eig = -inf).
+        if let Some(&vr) = self
+            .calculated
+            .iter()
+            .find(|&&vr| !self.values.real(vr).is_finite())
+        {
+            return Err(self.out_of_range(vr));
+        }
         self.stale = true;
         self.calculated_unchecked = true;
         Ok(())
