@@ -62,6 +62,16 @@ fn first_vr(inst: &Instance<'_>, ty: VarType) -> Option<u32> {
         .map(|v| v.vr)
 }
 
+/// The value references of every Real variable of `fmu`.
+fn real_vrs(fmu: &Fmu) -> Vec<u32> {
+    fmu.description
+        .variables
+        .iter()
+        .filter(|v| v.ty == VarType::Real)
+        .map(|v| v.vr)
+        .collect()
+}
+
 fn h(inst: &Instance<'_>) -> f64 {
     inst.fmu.description.default_experiment.2.unwrap_or(1e-3)
 }
@@ -1375,11 +1385,7 @@ fn a_state_taken_after_parameters_changed_in_initialization_mode_deserializes() 
     for fmu in all_fmus() {
         let id = fmu.id().to_owned();
         let vars = &fmu.description.variables;
-        let reals: Vec<u32> = vars
-            .iter()
-            .filter(|v| v.ty == VarType::Real)
-            .map(|v| v.vr)
-            .collect();
+        let reals = real_vrs(&fmu);
         let inst = fmu.instantiate("changed").unwrap();
         assert_eq!(inst.setup(start(&inst), None), OK);
         assert_eq!(inst.enter(), OK);
@@ -1410,14 +1416,7 @@ fn a_state_taken_after_parameters_changed_in_initialization_mode_deserializes() 
 /// steps (as bits; empty when the exit failed).
 fn initialized_reals(inst: &Instance<'_>, params: &[(u32, f64)]) -> (Status, Vec<u64>) {
     let id = inst.fmu.id();
-    let reals: Vec<u32> = inst
-        .fmu
-        .description
-        .variables
-        .iter()
-        .filter(|v| v.ty == VarType::Real)
-        .map(|v| v.vr)
-        .collect();
+    let reals = real_vrs(inst.fmu);
     assert_eq!(inst.setup(start(inst), None), OK, "{id}");
     for &(vr, value) in params {
         assert_eq!(inst.set_real(vr, value), OK, "{id}: vr {vr} = {value}");
@@ -1498,11 +1497,7 @@ fn a_huge_parameter_never_leaves_a_non_finite_real_after_initialization() {
     for fmu in all_fmus() {
         let id = fmu.id().to_owned();
         let vars = &fmu.description.variables;
-        let reals: Vec<u32> = vars
-            .iter()
-            .filter(|v| v.ty == VarType::Real)
-            .map(|v| v.vr)
-            .collect();
+        let reals = real_vrs(&fmu);
         for v in vars.iter().filter(|v| {
             v.ty == VarType::Real
                 && v.causality == Causality::Parameter
@@ -1707,11 +1702,7 @@ fn inputs_far_out_of_range_never_give_a_non_finite_real_with_ok() {
             .filter(|v| v.ty == VarType::Real && v.causality == Causality::Input)
             .map(|v| v.vr)
             .collect();
-        let reals: Vec<u32> = vars
-            .iter()
-            .filter(|v| v.ty == VarType::Real)
-            .map(|v| v.vr)
-            .collect();
+        let reals = real_vrs(&fmu);
         for x in [-1e300, 1e300, f64::MAX, -f64::MAX] {
             let inst = fmu
                 .instantiate("far")

@@ -498,18 +498,22 @@ impl<M: Model> Instance<M> {
         } else {
             &[]
         };
-        if computed
-            && let Some(&vr) = self
-                .computed
-                .iter()
-                .chain(calculated)
-                .find(|&&vr| !self.values.real(vr).is_finite())
-        {
-            return Err(self.out_of_range(vr));
+        if computed {
+            self.all_finite(self.computed.iter().chain(calculated))?;
         }
         self.calculated_unchecked &= !computed;
         self.stale = false;
         Ok(())
+    }
+
+    /// Fails, naming the first of `vrs` that the model left not finite.
+    #[inline]
+    fn all_finite<'a>(&self, vrs: impl Iterator<Item = &'a u32>) -> CallResult {
+        let mut vrs = vrs;
+        match vrs.find(|&&vr| !self.values.real(vr).is_finite()) {
+            Some(&vr) => Err(self.out_of_range(vr)),
+            None => Ok(()),
+        }
     }
 
     /// Why a refresh failed: the model left the computed variable `vr` not finite.
@@ -662,13 +666,7 @@ impl<M: Model> Instance<M> {
         // A calculated parameter the model left not finite fails the exit here: in Terminated,
         // where no refresh checks it again, a get would otherwise find it (found by a soak of
         // NdotsController: B20 = 1e300 gave paper_P4_eig = -inf).
-        if let Some(&vr) = self
-            .calculated
-            .iter()
-            .find(|&&vr| !self.values.real(vr).is_finite())
-        {
-            return Err(self.out_of_range(vr));
-        }
+        self.all_finite(self.calculated.iter())?;
         self.stale = true;
         self.calculated_unchecked = true;
         Ok(())

@@ -205,10 +205,7 @@ impl<W: Write + Send + 'static> Pipe<W> {
         // Whatever the thread allocates to start happens before this returns, not during a run.
         let mut queue = lock(&shared);
         while !queue.started {
-            queue = shared
-                .changed
-                .wait(queue)
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            queue = wait(&shared, queue);
         }
         drop(queue);
         Ok(Pipe {
@@ -242,11 +239,7 @@ impl<W: Write + Send + 'static> Pipe<W> {
     fn hand_over(&mut self) -> std::io::Result<()> {
         let mut queue = lock(&self.shared);
         while queue.empty.is_empty() && !queue.failed {
-            queue = self
-                .shared
-                .changed
-                .wait(queue)
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            queue = wait(&self.shared, queue);
         }
         let Some(next) = queue.empty.pop().filter(|_| !queue.failed) else {
             drop(queue);
@@ -298,6 +291,17 @@ impl<W: Write + Send + 'static> Drop for Pipe<W> {
     }
 }
 
+/// Waits for the other side to change the queue.
+fn wait<'a>(
+    shared: &'a Shared,
+    queue: std::sync::MutexGuard<'a, Queue>,
+) -> std::sync::MutexGuard<'a, Queue> {
+    shared
+        .changed
+        .wait(queue)
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// The queue; the lock is held only around queue operations, which do not panic, so a poisoned
 /// lock still holds a consistent queue.
 fn lock(shared: &Shared) -> std::sync::MutexGuard<'_, Queue> {
@@ -333,10 +337,7 @@ fn write_batches<W: Write>(
                     if queue.closed {
                         break None;
                     }
-                    queue = shared
-                        .changed
-                        .wait(queue)
-                        .unwrap_or_else(std::sync::PoisonError::into_inner);
+                    queue = wait(shared, queue);
                 }
             };
             let Some(mut batch) = batch else {
