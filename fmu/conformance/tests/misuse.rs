@@ -1253,6 +1253,20 @@ fn fmu_states_round_trip_and_bad_ones_are_refused() {
             "{id}: state moved between instances"
         );
         other.free_state(copy2);
+        // And into an instance that was never initialized, which has no law of its own:
+        // TsController and NdotsController make it when the state is restored.
+        let fresh = fmu.instantiate("states3").expect("instantiate");
+        let copy3 = fresh
+            .deserialize(&blob)
+            .expect("deserialize in a new instance");
+        assert_eq!(fresh.set_state(&copy3), OK, "{id}");
+        assert_eq!(
+            outputs_after_steps(&fresh, 20, h),
+            expected,
+            "{id}: state moved into a new instance"
+        );
+        fresh.free_state(copy3);
+        fresh.free();
 
         // Every truncation and every single-byte corruption is refused.
         for n in 0..blob.len() {
@@ -1404,6 +1418,13 @@ fn a_state_taken_after_parameters_changed_in_initialization_mode_deserializes() 
         let back = inst.deserialize(&blob);
         let messages = inst.capture().take();
         let back = back.unwrap_or_else(|s| panic!("{id}: deserialize: {s} {messages:?}"));
+        // What a state holds is read back as it was written: serialized again, the same bytes.
+        // (TsController and NdotsController once synthesised the law of the changed parameters
+        // while reading, and wrote "no law" after a design that fails.)
+        assert!(
+            inst.serialize(&back).ok() == Some(blob.clone()),
+            "{id}: a deserialized state serializes to other bytes"
+        );
         assert_eq!(inst.set_state(&back), OK, "{id}");
         inst.free_state(back);
         inst.free_state(state);
@@ -1522,6 +1543,85 @@ fn a_huge_parameter_never_leaves_a_non_finite_real_after_initialization() {
             }
             inst.free();
         }
+    }
+}
+
+/// `blob`, a serialized state of this layer, with the Real of value reference `vr` made `value`
+/// and the checksum made right. The layout (fmu/export/src/state.rs and instance.rs): a header
+/// of 28 bytes (magic word 8, format version 4, interface hash 8, payload length 8); a payload
+/// that starts with the interface flag 1, the phase 8, the time 8, the stop time flag 1 and
+/// value 8, the number of variables 8, then one Real per value reference; an FNV-1a checksum
+/// of the payload, 8 bytes.
+fn with_real(blob: &[u8], vr: u32, value: f64) -> Vec<u8> {
+    const HEADER: usize = 28;
+    const REALS: usize = HEADER + 1 + 8 + 8 + 1 + 8 + 8;
+    let mut out = blob.to_vec();
+    let at = REALS + 8 * vr as usize;
+    out[at..at + 8].copy_from_slice(&value.to_le_bytes());
+    let end = out.len() - 8;
+    let sum = out[HEADER..end]
+        .iter()
+        .fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+        });
+    out[end..].copy_from_slice(&sum.to_le_bytes());
+    out
+}
+
+#[test]
+fn a_state_whose_bytes_were_changed_is_refused_or_restored_whole() {
+    // A serialized state is bytes a master holds, and may have changed. For every FMU, each Real
+    // parameter of a running state is made 1e300 in the bytes, where its range allows: the
+    // restore is refused and changes nothing, or it is accepted. NdotsController's running
+    // observer needs the law of its design, and no law reaches a decay rate of 1e300 (the LMIs
+    // are infeasible): that restore must be refused, after the state was read without a
+    // synthesis.
+    for fmu in all_fmus() {
+        let id = fmu.id().to_owned();
+        let inst = fmu.initialized("forged");
+        let h = h(&inst);
+        outputs_after_steps(&inst, 3, h);
+        let state = inst.get_state().unwrap_or_else(|s| panic!("{id}: {s}"));
+        let blob = inst
+            .serialize(&state)
+            .unwrap_or_else(|s| panic!("{id}: {s}"));
+        let expected = outputs_after_steps(&inst, 5, h);
+        let mut refused_alpha = false;
+        for v in fmu.description.variables.iter().filter(|v| {
+            v.ty == VarType::Real
+                && v.causality == Causality::Parameter
+                && v.max.is_none_or(|max| max >= 1e300)
+        }) {
+            assert_eq!(inst.set_state(&state), OK, "{id}");
+            let Ok(forged) = inst.deserialize(&with_real(&blob, v.vr, 1e300)) else {
+                inst.capture().take();
+                continue;
+            };
+            let restored = inst.set_state(&forged);
+            let log = inst.capture().take();
+            inst.free_state(forged);
+            if restored == OK {
+                continue;
+            }
+            assert_eq!(restored, ERROR, "{id}: {} = 1e300: {log:?}", v.name);
+            refused_alpha |= v.name == "alpha"
+                && log
+                    .iter()
+                    .any(|m| m.text.contains("its design gives no law"));
+            assert_eq!(
+                outputs_after_steps(&inst, 5, h),
+                expected,
+                "{id}: a refused fmi2SetFMUstate ({} = 1e300) changed the instance",
+                v.name
+            );
+            assert_eq!(inst.set_state(&state), OK, "{id}");
+        }
+        assert!(
+            refused_alpha || id != "NdotsController",
+            "{id}: fmi2SetFMUstate of a running state with alpha = 1e300 was not refused for its law"
+        );
+        inst.free_state(state);
+        inst.free();
     }
 }
 

@@ -262,6 +262,10 @@ pub trait LawDesign: Copy + PartialEq {
 pub struct Synthesis<D> {
     current: Option<(D, TsLaw)>,
     kept: Option<(D, TsLaw)>,
+    /// Read from a serialized FMU state that had a law: the law is found or made when the state
+    /// is restored into an instance ([`Synthesis::adopt`]), where that instance's laws can serve.
+    /// Never set in an instance's own model.
+    pending: bool,
 }
 
 impl<D: LawDesign> Synthesis<D> {
@@ -270,6 +274,7 @@ impl<D: LawDesign> Synthesis<D> {
         Synthesis {
             current: None,
             kept: None,
+            pending: false,
         }
     }
 
@@ -283,7 +288,13 @@ impl<D: LawDesign> Synthesis<D> {
         let found = same(&mut self.current).or_else(|| same(&mut self.kept));
         let current = match found {
             Some(current) => current,
-            None => (design, design.synthesize()?),
+            None => match design.synthesize() {
+                Ok(law) => (design, law),
+                Err(e) => {
+                    self.reset();
+                    return Err(e);
+                }
+            },
         };
         let (design, law) = self.current.insert(current);
         Ok((design, law))
@@ -307,27 +318,52 @@ impl<D: LawDesign> Synthesis<D> {
 
     /// Writes whether there is a law; its design is in the variable values.
     pub fn save(&self, out: &mut StateWriter) {
-        out.bool(self.current.is_some());
+        out.bool(self.current.is_some() || self.pending);
     }
 
-    /// Reads back what [`Synthesis::save`] wrote and gives the law for the restored parameters:
-    /// the one in use or kept when its design is the same (a state restored into the instance it
-    /// came from), else a new synthesis. Once initialization has ended those are the parameters the
-    /// law was made from (they are fixed), so the law is the same bit for bit. Before, or in the
-    /// error state after a failed initialization, the parameters may have changed since the
-    /// last synthesis: the law is made again from them before it is used, and a design that
-    /// fails here is left out instead of refusing the whole state (such a state then serializes
-    /// again without a law, as the instance would have before that synthesis).
-    pub fn restore(
-        &mut self,
-        values: &Values,
-        input: &mut StateReader<'_>,
-    ) -> Result<(), StateError> {
-        if input.bool("design present")? {
-            // On failure there is no law in use, as the doc says.
-            let _ = self.law_for(values);
-        } else if let Some(current) = self.current.take() {
-            self.kept = Some(current);
+    /// Reads back what [`Synthesis::save`] wrote, into a new model. No law is synthesised here:
+    /// a state whose law is in use gets it when it is restored into an instance
+    /// ([`Synthesis::adopt`]), so `fmi2DeSerializeFMUstate` costs no LMI solve, and a state
+    /// serialized again gives the same bytes.
+    pub fn restore(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
+        self.pending = input.bool("design present")?;
+        Ok(())
+    }
+
+    /// Whether the state read by [`Synthesis::restore`] has a law in use (its design is in the
+    /// restored values).
+    pub fn pending(&self) -> bool {
+        self.pending
+    }
+
+    /// Takes over the synthesis of an FMU state being restored into this instance, whose
+    /// restored parameters are in `values`. A state taken from an instance brings its law; a
+    /// deserialized one whose law is in use gets the law in use or kept here when its design is
+    /// the same (a state restored into the instance it came from), else a new synthesis. Once
+    /// initialization has ended those are the parameters the law was made from, so the law is
+    /// the same bit for bit. Before, or in the error state after a failed initialization, the
+    /// parameters may have changed since the last synthesis, and their design may fail: then the
+    /// error is returned and nothing has changed, for the model to decide.
+    pub fn adopt(&mut self, state: &Self, values: &Values) -> Result<(), ModelError> {
+        if !state.pending {
+            if state.current.is_none() && state.kept.is_none() {
+                // A deserialized state with no law: this instance keeps its own for later.
+                self.reset();
+            } else {
+                self.clone_from(state);
+            }
+            return Ok(());
+        }
+        let design = D::from_values(values);
+        let is_for = |slot: &Option<(D, TsLaw)>| slot.as_ref().is_some_and(|(d, _)| *d == design);
+        if is_for(&self.current) {
+        } else if is_for(&self.kept) {
+            std::mem::swap(&mut self.current, &mut self.kept);
+        } else {
+            let law = design.synthesize()?;
+            if let Some(current) = self.current.replace((design, law)) {
+                self.kept = Some(current);
+            }
         }
         Ok(())
     }

@@ -510,7 +510,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     // SAFETY: forwarded contract.
     unsafe {
         call::<M>(c, "fmi2SerializedFMUstateSize", allowed::ANY, |inst| {
-            let len = inst.state(state.cast())?.serialize().len();
+            let len = inst.serialize_state(state.cast())?.len();
             *out(size, "size")? = len;
             Ok(OK)
         })
@@ -530,7 +530,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     // SAFETY: forwarded contract.
     unsafe {
         call::<M>(c, "fmi2SerializeFMUstate", allowed::ANY, |inst| {
-            let blob = inst.state(state.cast())?.serialize();
+            let blob = inst.serialize_state(state.cast())?;
             if size < blob.len() {
                 return Err(Failure::Refused(format!(
                     "buffer of {size} bytes is smaller than the serialized state of {} bytes",
@@ -560,8 +560,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
         call::<M>(c, "fmi2DeSerializeFMUstate", allowed::ANY, |inst| {
             let bytes = slice(buffer.cast::<u8>(), size, "serializedState")?;
             let slot = out(state.cast::<*mut Snapshot<M>>(), "FMUstate")?;
-            let snapshot =
-                Snapshot::<M>::deserialize(bytes).map_err(|e| Failure::Refused(e.to_string()))?;
+            let snapshot = inst.deserialize_state(bytes)?;
             ok(inst.store_state(slot, snapshot))
         })
     }

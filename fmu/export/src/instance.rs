@@ -253,6 +253,10 @@ pub(crate) struct Instance<M: Model> {
     /// FMU states handed out and not yet freed: released with the instance (FMI 2.0, 2.1.5), and
     /// the only pointers accepted as FMU states of this instance.
     states: Vec<*mut Snapshot<M>>,
+    /// The model's interface hash, which frames every serialized state: computed once, as it
+    /// walks the whole variable table (3 435 bytes for NdotsController, against about 1 800 in
+    /// one of its states).
+    hash: u64,
 }
 
 /// The standard an instance was made through: it names the states and types in messages.
@@ -324,6 +328,7 @@ impl<M: Model> Instance<M> {
             access: M::INFO.variables.iter().map(Access::of).collect(),
             model: M::new(),
             states: Vec::new(),
+            hash: interface_hash(M::INFO),
         }
     }
 
@@ -875,6 +880,17 @@ impl<M: Model> Instance<M> {
         Ok(unsafe { &mut *ptr })
     }
 
+    /// The bytes of the FMU state behind `ptr` (`fmi2SerializeFMUstate` and its size).
+    pub(crate) fn serialize_state(&mut self, ptr: *mut Snapshot<M>) -> CallResult<Vec<u8>> {
+        let hash = self.hash;
+        Ok(self.state(ptr)?.serialize(hash))
+    }
+
+    /// An FMU state read back from bytes of `fmi2SerializeFMUstate`; refused with the reason.
+    pub(crate) fn deserialize_state(&self, blob: &[u8]) -> CallResult<Snapshot<M>> {
+        Snapshot::deserialize(blob, self.hash).map_err(|e| Failure::Refused(e.to_string()))
+    }
+
     /// Frees an FMU state of this instance.
     pub(crate) fn free_state(&mut self, ptr: *mut Snapshot<M>) -> CallResult {
         self.state(ptr)?;
@@ -894,6 +910,9 @@ impl<M: Model> Instance<M> {
                 self.interface.name()
             ));
         }
+        self.model
+            .adopt(&snapshot.model, &snapshot.values)
+            .map_err(|e| Failure::Refused(e.message))?;
         // A co-simulation state taken through FMI 3.0 in Event Mode is, in FMI 2.0's words, at a
         // communication point; Model Exchange's Event Mode is a state of FMI 2.0 too.
         self.phase = match (self.standard, self.interface, snapshot.phase) {
@@ -903,7 +922,6 @@ impl<M: Model> Instance<M> {
         self.time = snapshot.time;
         self.stop_time = snapshot.stop_time;
         self.values.clone_from(&snapshot.values);
-        self.model.clone_from(&snapshot.model);
         self.stale = true;
         self.calculated_unchecked = true;
         Ok(())
@@ -911,7 +929,8 @@ impl<M: Model> Instance<M> {
 }
 
 impl<M: Model> Snapshot<M> {
-    pub(crate) fn serialize(&self) -> Vec<u8> {
+    /// The framed bytes, under the model's interface hash `hash`.
+    fn serialize(&self, hash: u64) -> Vec<u8> {
         let mut w = StateWriter::new();
         w.bool(self.interface == Interface::ModelExchange);
         w.u64(u64::from(self.phase.code()));
@@ -933,11 +952,12 @@ impl<M: Model> Snapshot<M> {
             w.bytes(x.as_bytes());
         }
         self.model.save(&mut w);
-        w.finish(interface_hash(M::INFO))
+        w.finish(hash)
     }
 
-    pub(crate) fn deserialize(blob: &[u8]) -> Result<Self, StateError> {
-        let mut r = StateReader::open(blob, interface_hash(M::INFO))?;
+    /// Reads bytes that [`Snapshot::serialize`] wrote under the same `hash`.
+    fn deserialize(blob: &[u8], hash: u64) -> Result<Self, StateError> {
+        let mut r = StateReader::open(blob, hash)?;
         let interface = if r.bool("interface")? {
             Interface::ModelExchange
         } else {

@@ -225,6 +225,17 @@ pub trait Model: Clone + Send + 'static {
     /// already restored, from which the model reads its parameters again.
     fn restore(&mut self, values: &Values, input: &mut StateReader<'_>) -> Result<(), StateError>;
 
+    /// Takes over the model of an FMU state being restored into this instance
+    /// (`fmi2SetFMUstate`, `fmi3SetFMUState`); `values` are the state's variable values. By
+    /// default a copy. A model whose [`Model::restore`] left out what is a pure function of the
+    /// parameters (the synthesised gains) makes it here, where what this instance keeps can
+    /// serve. An error refuses the restore: the model must then be unchanged.
+    fn adopt(&mut self, state: &Self, values: &Values) -> Result<(), ModelError> {
+        let _ = values;
+        self.clone_from(state);
+        Ok(())
+    }
+
     /// Model Exchange, at the end of initialization (after [`Model::exit_initialization`]): the
     /// continuous states in `values` hold their initial values; the model sets its discrete
     /// state (a branch in force) and refuses what it cannot run as Model Exchange.

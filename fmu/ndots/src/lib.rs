@@ -235,21 +235,40 @@ impl Model for NdotsController {
     }
 
     fn restore(&mut self, values: &Values, input: &mut StateReader<'_>) -> Result<(), StateError> {
-        self.synthesis.restore(values, input)?;
+        self.synthesis.restore(input)?;
         let started = input.bool("observer started")?;
         let z = input.f64("observer z")?;
-        self.observer = match (self.synthesis.get(), started) {
-            (Ok((design, _)), true) => {
-                let mut o = design
+        self.observer = match (self.synthesis.pending(), started) {
+            (true, true) => {
+                let mut o = Design::from_values(values)
                     .observer_at(0.0, 0.0)
                     .map_err(|_| StateError::Malformed("observer gains"))?;
                 o.set_z(z);
                 Some(o)
             }
-            (Err(_), true) => return Err(StateError::Malformed("observer without design")),
+            (false, true) => return Err(StateError::Malformed("observer without design")),
             (_, false) => None,
         };
         self.pressure.restore(input)
+    }
+
+    /// A running observer needs the law: a state whose design gives none is refused (no instance
+    /// runs its observer without one). Before the observer starts, such a state is restored
+    /// without a law, as the instance it came from had before its next synthesis.
+    fn adopt(&mut self, state: &Self, values: &Values) -> Result<(), ModelError> {
+        match self.synthesis.adopt(&state.synthesis, values) {
+            Ok(()) => {}
+            Err(e) if state.observer.is_some() => {
+                return Err(ModelError::new(format!(
+                    "the FMU state's observer runs, but its design gives no law: {}",
+                    e.message
+                )));
+            }
+            Err(_) => self.synthesis.reset(),
+        }
+        self.observer = state.observer;
+        self.pressure = state.pressure;
+        Ok(())
     }
 }
 

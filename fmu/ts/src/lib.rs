@@ -102,9 +102,19 @@ impl Model for TsController {
         self.pressure.save(out);
     }
 
-    fn restore(&mut self, values: &Values, input: &mut StateReader<'_>) -> Result<(), StateError> {
-        self.synthesis.restore(values, input)?;
+    fn restore(&mut self, _values: &Values, input: &mut StateReader<'_>) -> Result<(), StateError> {
+        self.synthesis.restore(input)?;
         self.pressure.restore(input)
+    }
+
+    /// A state whose design gives no law is restored without one, as the instance it came from
+    /// had before its next synthesis.
+    fn adopt(&mut self, state: &Self, values: &Values) -> Result<(), ModelError> {
+        if self.synthesis.adopt(&state.synthesis, values).is_err() {
+            self.synthesis.reset();
+        }
+        self.pressure = state.pressure;
+        Ok(())
     }
 }
 

@@ -680,7 +680,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     // SAFETY: forwarded contract.
     unsafe {
         call::<M>(c, "fmi3SerializedFMUStateSize", allowed::STATE, |inst| {
-            let len = inst.inner.state(state.cast())?.serialize().len();
+            let len = inst.inner.serialize_state(state.cast())?.len();
             *out(size, "size")? = len;
             Ok(())
         })
@@ -700,7 +700,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     // SAFETY: forwarded contract.
     unsafe {
         call::<M>(c, "fmi3SerializeFMUState", allowed::STATE, |inst| {
-            let blob = inst.inner.state(state.cast())?.serialize();
+            let blob = inst.inner.serialize_state(state.cast())?;
             if size < blob.len() {
                 return refuse(format!(
                     "buffer of {size} bytes is smaller than the serialized state of {} bytes",
@@ -729,8 +729,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
         call::<M>(c, "fmi3DeserializeFMUState", allowed::STATE, |inst| {
             let bytes = slice(buffer, size, "serializedState")?;
             let slot = out(state.cast::<*mut Snapshot<M>>(), "FMUState")?;
-            let snapshot =
-                Snapshot::<M>::deserialize(bytes).map_err(|e| Failure::Refused(e.to_string()))?;
+            let snapshot = inst.inner.deserialize_state(bytes)?;
             inst.inner.store_state(slot, snapshot)
         })
     }
