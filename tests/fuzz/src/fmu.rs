@@ -62,36 +62,75 @@ impl Harness {
         Harness { api, description, guid, resources, _library: library, _dir: dir }
     }
 
-    /// Runs one call sequence decoded from `data` on a fresh instance and frees it.
+    /// Runs one call sequence decoded from `data` on this thread's instance, reset first.
     pub fn run(&self, data: &[u8]) {
         let mut b = Bytes::new(data);
-        let capture = Capture::new();
-        let callbacks = capture.callbacks();
         let logging = b.bool();
-        // SAFETY: valid NUL-terminated strings; `callbacks` and `capture` outlive the instance,
-        // which is freed at the end of this function.
+        LIVE.with_borrow_mut(|live| {
+            let live = self.ready(live, logging);
+            let mut run =
+                Run { h: self, c: live.c, capture: &live.capture, states: Vec::new(), freed: Vec::new(), trusted: true, now: None };
+            for _ in 0..MAX_CALLS {
+                if b.is_empty() {
+                    break;
+                }
+                run.one(&mut b);
+            }
+            for mut s in run.states {
+                // SAFETY: a state of this live instance, not yet freed.
+                unsafe { (self.api.free_fmu_state)(live.c, &mut s) };
+            }
+            live.capture.take();
+        });
+    }
+
+    /// This thread's instance, as after `fmi2Instantiate` with `logging`: the one of the last
+    /// sequence after fmi2Reset (which must give what a new instance gives, as the conformance
+    /// suite checks), else a new one. TsController and NdotsController keep their synthesised law
+    /// across a reset, so a sequence that keeps the last one's design synthesises nothing.
+    fn ready<'l>(&self, live: &'l mut Option<Live>, logging: bool) -> &'l Live {
+        if let Some(l) = live.take() {
+            // SAFETY: `l.c` is live; no categories are passed.
+            let reset = unsafe {
+                (self.api.reset)(l.c) == OK && (self.api.set_debug_logging)(l.c, i32::from(logging), 0, null()) == OK
+            };
+            if reset {
+                l.capture.take();
+                return live.insert(l);
+            }
+            // SAFETY: `l.c` is live; freeing it also frees the states it still holds.
+            unsafe { (self.api.free_instance)(l.c) };
+        }
+        let capture = Capture::new();
+        let callbacks = Box::new(capture.callbacks());
+        // SAFETY: valid NUL-terminated strings; `callbacks` and `capture` are kept with the
+        // instance in `Live` for as long as it lives.
         let c = unsafe {
             (self.api.instantiate)(
                 c"fuzz".as_ptr(),
                 sys::fmi2Type_fmi2CoSimulation,
                 self.guid.as_ptr(),
                 self.resources.as_ptr(),
-                &callbacks,
+                &*callbacks,
                 0,
                 i32::from(logging),
             )
         };
         assert!(!c.is_null(), "fmi2Instantiate with valid arguments failed: {:?}", capture.take());
-        let mut run = Run { h: self, c, capture: &capture, states: Vec::new(), freed: Vec::new(), trusted: true };
-        for _ in 0..MAX_CALLS {
-            if b.is_empty() {
-                break;
-            }
-            run.one(&mut b);
-        }
-        // SAFETY: `c` is live; freeing it also frees the states it still holds.
-        unsafe { (self.api.free_instance)(c) };
+        live.insert(Live { c, capture, _callbacks: callbacks })
     }
+}
+
+/// An instance and what its callbacks point to.
+struct Live {
+    c: sys::fmi2Component,
+    capture: Box<Capture>,
+    _callbacks: Box<sys::fmi2CallbackFunctions>,
+}
+
+thread_local! {
+    /// The instance the sequences of this thread run on (see [`Harness::ready`]).
+    static LIVE: std::cell::RefCell<Option<Live>> = const { std::cell::RefCell::new(None) };
 }
 
 /// The state of one sequence.
@@ -106,6 +145,9 @@ struct Run<'h> {
     /// False once a state from `fmi2DeSerializeFMUstate` of fuzzed bytes was restored: such a
     /// state may hold values the FMU would refuse to be set, so reads need not be finite.
     trusted: bool,
+    /// The instance's fingerprint as it is now, when one was taken after the last call (it was
+    /// refused): the next call's "before", taken once instead of twice.
+    now: Option<Option<Vec<u8>>>,
 }
 
 pub(crate) fn phase_of(blob: &[u8]) -> Option<u64> {
@@ -182,7 +224,7 @@ impl Run<'_> {
 
     /// One call decoded from `b`, then the invariants.
     fn one(&mut self, b: &mut Bytes) {
-        let before = self.fingerprint();
+        let before = self.now.take().unwrap_or_else(|| self.fingerprint());
         let (name, status) = self.call(b);
         let messages: Vec<Message> = self.capture.take();
         assert!(
@@ -201,6 +243,7 @@ impl Run<'_> {
                 "{name} returned {} but changed the instance: {messages:?}",
                 status_name(status)
             );
+            self.now = Some(after);
         }
         assert!(!messages.iter().any(|m| m.status == FATAL), "{name}: {messages:?}");
     }
@@ -428,18 +471,22 @@ impl Run<'_> {
         // SAFETY: `copy` is a state of this instance.
         unsafe { (a.free_fmu_state)(self.c, &mut copy) };
         if b.bool() {
+            let before = self.fingerprint();
             // SAFETY: `slot` is a state of this instance.
             let restored = unsafe { (a.set_fmu_state)(self.c, slot) };
             if restored == OK {
                 self.trusted = false;
             } else {
                 // A state's bytes name the interface it was taken from: a well-formed state of the
-                // other interface deserializes, and is refused by fmi2SetFMUstate, changing nothing.
+                // other interface deserializes, and is refused by fmi2SetFMUstate. So is a state
+                // of NdotsController whose observer runs while its design gives no law. Either
+                // changes nothing.
                 let log = self.capture.take();
                 assert!(
-                    restored == ERROR && log.iter().any(|m| m.text.contains("this instance is")),
+                    restored == ERROR && log.iter().any(|m| REFUSED_RESTORES.iter().any(|r| m.text.contains(r))),
                     "fmi2SetFMUstate of a deserialized state: {log:?}"
                 );
+                assert!(self.fingerprint() == before, "a refused fmi2SetFMUstate changed the instance: {log:?}");
             }
         }
         if self.states.len() < MAX_STATES {
@@ -451,6 +498,10 @@ impl Run<'_> {
         ("fmi2DeSerializeFMUstate", OK)
     }
 }
+
+/// What the messages of a refused restore of a well-formed state say: another interface, or a
+/// running observer whose design gives no law.
+pub(crate) const REFUSED_RESTORES: [&str; 2] = ["this instance is", "its design gives no law"];
 
 /// The bytes to deserialize, decoded from `b`: raw fuzzed bytes, a fuzzed payload in the frame of
 /// `own()` (the instance's own serialized state, asked for only then, so that the fields behind

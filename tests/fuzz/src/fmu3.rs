@@ -52,13 +52,57 @@ impl Harness3 {
         Harness3 { api, description, token, resources, _library: library, _dir: dir }
     }
 
-    /// Runs one call sequence decoded from `data` on a fresh co-simulation instance and frees it.
+    /// Runs one call sequence decoded from `data` on this thread's co-simulation instance of the
+    /// Event Mode choice it names, reset first (see [`crate::fmu::Harness`]).
     pub fn run(&self, data: &[u8]) {
         let mut b = Bytes::new(data);
-        let capture = Capture3::default();
         let (logging, event_mode_used) = (b.bool(), b.bool());
-        // SAFETY: valid NUL-terminated strings; `capture` outlives the instance, which is freed at
-        // the end of this function; no intermediate variables are asked for.
+        LIVE3.with_borrow_mut(|live| {
+            let Some(live) = self.ready(&mut live[usize::from(event_mode_used)], logging, event_mode_used) else {
+                return;
+            };
+            let mut run = Run3 {
+                h: self,
+                c: live.c,
+                capture: &live.capture,
+                states: Vec::new(),
+                freed: Vec::new(),
+                trusted: true,
+                now: None,
+            };
+            for _ in 0..MAX_CALLS {
+                if b.is_empty() {
+                    break;
+                }
+                run.one(&mut b);
+            }
+            for mut s in run.states {
+                // SAFETY: a state of this live instance, not yet freed.
+                unsafe { (self.api.free_fmu_state)(live.c, &mut s) };
+            }
+            live.capture.take();
+        });
+    }
+
+    /// This thread's instance of the Event Mode choice `event_mode_used`, as after
+    /// `fmi3InstantiateCoSimulation` with `logging`: the last one after fmi3Reset, else a new
+    /// one; none when the FMU refuses the choice (only an FMU without Event Mode may, and says
+    /// so).
+    fn ready<'l>(&self, live: &'l mut Option<Live3>, logging: bool, event_mode_used: bool) -> Option<&'l Live3> {
+        if let Some(l) = live.take() {
+            // SAFETY: `l.c` is live; no categories are passed.
+            let reset =
+                unsafe { (self.api.reset)(l.c) == OK3 && (self.api.set_debug_logging)(l.c, logging, 0, null()) == OK3 };
+            if reset {
+                l.capture.take();
+                return Some(live.insert(l));
+            }
+            // SAFETY: `l.c` is live; freeing it also frees the states it still holds.
+            unsafe { (self.api.free_instance)(l.c) };
+        }
+        let capture = Box::new(Capture3::default());
+        // SAFETY: valid NUL-terminated strings; `capture` is kept with the instance in `Live3` for
+        // as long as it lives; no intermediate variables are asked for.
         let c = unsafe {
             (self.api.instantiate_co_simulation)(
                 c"fuzz".as_ptr(),
@@ -76,20 +120,22 @@ impl Harness3 {
             )
         };
         if c.is_null() {
-            // Only an FMU without Event Mode may refuse it, and says so.
             assert!(event_mode_used && !capture.take().is_empty(), "fmi3InstantiateCoSimulation with valid arguments failed");
-            return;
+            return None;
         }
-        let mut run = Run3 { h: self, c, capture: &capture, states: Vec::new(), freed: Vec::new(), trusted: true };
-        for _ in 0..MAX_CALLS {
-            if b.is_empty() {
-                break;
-            }
-            run.one(&mut b);
-        }
-        // SAFETY: `c` is live; freeing it also frees the states it still holds.
-        unsafe { (self.api.free_instance)(c) };
+        Some(live.insert(Live3 { c, capture }))
     }
+}
+
+/// An instance and what its logger's environment points to.
+struct Live3 {
+    c: sys3::fmi3Instance,
+    capture: Box<Capture3>,
+}
+
+thread_local! {
+    /// The instances the sequences of this thread run on, without and with Event Mode.
+    static LIVE3: std::cell::RefCell<[Option<Live3>; 2]> = const { std::cell::RefCell::new([None, None]) };
 }
 
 /// The state of one sequence.
@@ -103,6 +149,8 @@ struct Run3<'h> {
     freed: Vec<sys3::fmi3FMUState>,
     /// False once a state deserialized from fuzzed bytes was restored (see [`crate::fmu`]).
     trusted: bool,
+    /// The fingerprint after the last call, when it was refused (see [`crate::fmu`]).
+    now: Option<Option<Vec<u8>>>,
 }
 
 impl Run3<'_> {
@@ -171,7 +219,7 @@ impl Run3<'_> {
 
     /// One call decoded from `b`, then the invariants.
     fn one(&mut self, b: &mut Bytes) {
-        let before = self.fingerprint();
+        let before = self.now.take().unwrap_or_else(|| self.fingerprint());
         let (name, status) = self.call(b);
         let messages = self.capture.take();
         assert!(
@@ -191,6 +239,7 @@ impl Run3<'_> {
                 after == before || failed,
                 "{name} returned {status} but changed the instance: {messages:?}"
             );
+            self.now = Some(after);
         }
         assert!(!messages.iter().any(|m| m.0 == FATAL3), "{name}: {messages:?}");
     }
@@ -489,15 +538,18 @@ impl Run3<'_> {
         // SAFETY: `copy` is a state of this instance.
         unsafe { (a.free_fmu_state)(self.c, &mut copy) };
         if b.bool() {
+            let before = self.fingerprint();
             // SAFETY: `slot` is a state of this instance.
             let restored = unsafe { (a.set_fmu_state)(self.c, slot) };
             if restored == OK3 {
                 self.trusted = false;
             } else {
                 // A well-formed state of another interface or another Event Mode choice
-                // deserializes, and is refused by fmi3SetFMUState with a message, changing nothing.
+                // deserializes, and is refused by fmi3SetFMUState with a message, as is one whose
+                // running observer has no law (see [`crate::fmu`]); either changes nothing.
                 let log = self.capture.take();
                 assert!(restored == ERROR3 && !log.is_empty(), "fmi3SetFMUState of a deserialized state: {log:?}");
+                assert!(self.fingerprint() == before, "a refused fmi3SetFMUState changed the instance: {log:?}");
             }
         }
         if self.states.len() < MAX_STATES {
