@@ -1091,6 +1091,20 @@ fn ratio(a: Duration, b: Duration) -> f64 {
     a.as_secs_f64() / b.as_secs_f64()
 }
 
+/// The least `pamsim / direct` a loop can reach through this master: the direct loop plus
+/// `calls` FMI calls per step, each at `per_call`, what one costs in the [`MASTER_LOOP`] loop,
+/// whose models cost next to nothing. Only FMUs faster than that C FMU, or a master with less to
+/// do per call, get below it.
+pub fn floor_over_direct(direct_per_step: Duration, calls: u64, per_call: Duration) -> f64 {
+    1.0 + calls as f64 * per_call.as_secs_f64() / direct_per_step.as_secs_f64()
+}
+
+/// What one FMI call of `way` costs on average over its stepping of `steps` steps.
+fn per_call(way: &Way, steps: u64) -> Option<Duration> {
+    let calls = way.calls_per_step.filter(|&c| c > 0)?;
+    Some(way.stepping().div_f64(steps as f64 * calls as f64))
+}
+
 /// The speed targets, judged on `report` when it ran the full 20 s loops.
 pub fn targets(report: &Report) -> Vec<Target> {
     let full = report.stop == STOP;
@@ -1187,8 +1201,8 @@ pub fn table(report: &Report) -> String {
     let ns_per_step = |d: Duration| d.as_secs_f64() * 1e9 / steps;
     let per_step = |d: Duration| format!("{:.1} ns", ns_per_step(d));
     // FMI calls per step and the stepping's share of each, where the calls were counted.
-    let per_call = |w: &Way| match w.calls_per_step {
-        Some(c) if c > 0 => format!("{c} | {:.1} ns", ns_per_step(w.stepping()) / c as f64),
+    let calls = |w: &Way| match (w.calls_per_step, per_call(w, report.steps)) {
+        (Some(c), Some(cost)) => format!("{c} | {:.1} ns", cost.as_secs_f64() * 1e9),
         _ => " | ".to_owned(),
     };
     let mut s = String::new();
@@ -1223,7 +1237,7 @@ pub fn table(report: &Report) -> String {
                     ms(w.setup.median()),
                     ms(w.stepping()),
                     per_step(w.stepping()),
-                    per_call(w)
+                    calls(w)
                 );
             }
         }
@@ -1240,7 +1254,7 @@ pub fn table(report: &Report) -> String {
                         ms(w.setup.median()),
                         ms(w.stepping()),
                         per_step(w.stepping()),
-                        per_call(w)
+                        calls(w)
                     );
                 }
             }
@@ -1342,6 +1356,21 @@ fn ratios(s: &mut String, report: &Report) {
                 ratio(me.whole.median(), l.pamsim.whole.median()),
                 ratio(me.stepping(), l.pamsim.stepping())
             );
+        }
+    }
+    if let Ok(m) = &report.master_loop
+        && let Some(cost) = per_call(&m.pamsim, report.steps)
+    {
+        for l in report.loops.iter().rev() {
+            if let Some(calls) = l.pamsim.calls_per_step {
+                let direct = l.direct.stepping().div_f64(report.steps as f64);
+                let _ = writeln!(
+                    s,
+                    "| {} least pamsim / direct: direct + {calls} calls per step at the cost of one in the {MASTER_LOOP} loop | | {:.2} |",
+                    l.controller,
+                    floor_over_direct(direct, calls, cost)
+                );
+            }
         }
     }
     if let Ok(MasterLoop {

@@ -10,6 +10,8 @@ mod common;
 
 use common::{fmu_dir, fmu3_dir, pamsim, workspace};
 use pam_model::Reference;
+use std::time::Duration;
+
 use pamsim::bench::{self, AGREEMENT, FmpyRunner, Options, QUICK_STOP};
 
 fn quick(fmpy: Option<FmpyRunner>) -> bench::Report {
@@ -171,6 +173,7 @@ fn command_prints_the_table() {
         "| NDOTS pamsim FMI 3.0 / FMI 2.0 |",
         "NDOTS stepping, pamsim FMI 3.0 / FMI 2.0",
         "LMI synthesis",
+        "| NDOTS least pamsim / direct: direct + 8 calls per step at the cost of one in the two Decay FMUs",
     ] {
         assert!(out.stdout.contains(row), "no {row:?} in\n{}", out.stdout);
     }
@@ -191,4 +194,17 @@ fn missing_python_is_a_clear_error() {
     ]);
     assert_eq!(out.code, 2, "{}", out.stderr);
     assert!(out.stderr.contains("--no-fmpy"), "{}", out.stderr);
+}
+
+/// The least pamsim / direct adds the loop's FMI calls at what one costs between two FMUs whose
+/// models cost next to nothing. Near one benchmark run of this machine: NDOTS direct 320 ns per
+/// step, 8 calls, 15 ns per call of the Decay loop, so 1 + 120 / 320 = 1.375.
+#[test]
+fn the_least_ratio_adds_the_calls_at_the_cost_of_a_trivial_one() {
+    let floor = bench::floor_over_direct(Duration::from_nanos(320), 8, Duration::from_nanos(15));
+    assert!((floor - 1.375).abs() < 1e-12, "{floor}");
+    assert_eq!(
+        bench::floor_over_direct(Duration::from_nanos(320), 0, Duration::from_nanos(15)),
+        1.0
+    );
 }
