@@ -14,8 +14,8 @@ use std::ptr::{null, null_mut};
 
 use common::{PHASES, Phase, all_fmus, assert_usable_after_reset, error_instance, instance_in};
 use fmu_conformance::{
-    Capture, Causality, DISCARD, ERROR, Fmu, Instance, OK, State, VarType, Variability,
-    status_name, sys,
+    Capture, Causality, DISCARD, ERROR, Fmu, Instance, OK, ScalarVariable, State, VarType,
+    Variability, status_name, sys,
 };
 
 type Status = sys::fmi2Status;
@@ -70,6 +70,22 @@ fn real_vrs(fmu: &Fmu) -> Vec<u32> {
         .filter(|v| v.ty == VarType::Real)
         .map(|v| v.vr)
         .collect()
+}
+
+/// The Real parameters of `fmu`, in table order.
+fn real_parameters(fmu: &Fmu) -> impl Iterator<Item = &ScalarVariable> {
+    fmu.description
+        .variables
+        .iter()
+        .filter(|v| v.ty == VarType::Real && v.causality == Causality::Parameter)
+}
+
+/// A value far beyond any physical one, yet in every range without a maximum.
+const HUGE: f64 = 1e300;
+
+/// The Real parameters of `fmu` whose range allows [`HUGE`].
+fn huge_real_parameters(fmu: &Fmu) -> impl Iterator<Item = &ScalarVariable> {
+    real_parameters(fmu).filter(|v| v.max.is_none_or(|max| max >= HUGE))
 }
 
 fn h(inst: &Instance<'_>) -> f64 {
@@ -1398,16 +1414,13 @@ fn a_state_taken_after_parameters_changed_in_initialization_mode_deserializes() 
     // declared minimum after the outputs were computed.
     for fmu in all_fmus() {
         let id = fmu.id().to_owned();
-        let vars = &fmu.description.variables;
         let reals = real_vrs(&fmu);
         let inst = fmu.instantiate("changed").unwrap();
         assert_eq!(inst.setup(start(&inst), None), OK);
         assert_eq!(inst.enter(), OK);
         let mut before = vec![0.0; reals.len()];
         assert_eq!(inst.get_reals(&reals, &mut before), OK, "{id}");
-        for v in vars.iter().filter(|v| {
-            v.ty == VarType::Real && v.causality == Causality::Parameter && v.min.is_some()
-        }) {
+        for v in real_parameters(&fmu).filter(|v| v.min.is_some()) {
             let min = v.min.unwrap_or_default();
             assert_eq!(inst.set_real(v.vr, min), OK, "{id}: {} = {min}", v.name);
         }
@@ -1464,15 +1477,9 @@ fn a_reset_instance_computes_what_a_new_one_does() {
     // decay rate alpha where there is one (it changes the gains), else the first Real parameter.
     for fmu in all_fmus() {
         let id = fmu.id().to_owned();
-        let vars = &fmu.description.variables;
-        let params = |v: &&fmu_conformance::ScalarVariable| {
-            v.ty == VarType::Real && v.causality == Causality::Parameter
-        };
-        let Some(var) = vars
-            .iter()
-            .filter(params)
+        let Some(var) = real_parameters(&fmu)
             .find(|v| v.name == "alpha")
-            .or_else(|| vars.iter().find(params))
+            .or_else(|| real_parameters(&fmu).next())
         else {
             continue;
         };
@@ -1517,17 +1524,12 @@ fn a_huge_parameter_never_leaves_a_non_finite_real_after_initialization() {
     // after fmi2Terminate every Real reads back finite with fmi2OK.
     for fmu in all_fmus() {
         let id = fmu.id().to_owned();
-        let vars = &fmu.description.variables;
         let reals = real_vrs(&fmu);
-        for v in vars.iter().filter(|v| {
-            v.ty == VarType::Real
-                && v.causality == Causality::Parameter
-                && v.max.is_none_or(|max| max >= 1e300)
-        }) {
+        for v in huge_real_parameters(&fmu) {
             let inst = fmu.instantiate("huge").unwrap();
             assert_eq!(inst.setup(start(&inst), None), OK, "{id}");
             assert_eq!(inst.enter(), OK, "{id}");
-            assert_eq!(inst.set_real(v.vr, 1e300), OK, "{id}: {} = 1e300", v.name);
+            assert_eq!(inst.set_real(v.vr, HUGE), OK, "{id}: {} = {HUGE:e}", v.name);
             if inst.exit() == OK {
                 assert_eq!(inst.terminate(), OK, "{id}");
                 let mut values = vec![0.0; reals.len()];
@@ -1535,7 +1537,7 @@ fn a_huge_parameter_never_leaves_a_non_finite_real_after_initialization() {
                 assert_eq!(
                     status,
                     OK,
-                    "{id}: {} = 1e300: {:?}",
+                    "{id}: {} = {HUGE:e}: {:?}",
                     v.name,
                     inst.capture().take()
                 );
@@ -1587,13 +1589,9 @@ fn a_state_whose_bytes_were_changed_is_refused_or_restored_whole() {
             .unwrap_or_else(|s| panic!("{id}: {s}"));
         let expected = outputs_after_steps(&inst, 5, h);
         let mut refused_alpha = false;
-        for v in fmu.description.variables.iter().filter(|v| {
-            v.ty == VarType::Real
-                && v.causality == Causality::Parameter
-                && v.max.is_none_or(|max| max >= 1e300)
-        }) {
+        for v in huge_real_parameters(&fmu) {
             assert_eq!(inst.set_state(&state), OK, "{id}");
-            let Ok(forged) = inst.deserialize(&with_real(&blob, v.vr, 1e300)) else {
+            let Ok(forged) = inst.deserialize(&with_real(&blob, v.vr, HUGE)) else {
                 inst.capture().take();
                 continue;
             };
@@ -1603,7 +1601,7 @@ fn a_state_whose_bytes_were_changed_is_refused_or_restored_whole() {
             if restored == OK {
                 continue;
             }
-            assert_eq!(restored, ERROR, "{id}: {} = 1e300: {log:?}", v.name);
+            assert_eq!(restored, ERROR, "{id}: {} = {HUGE:e}: {log:?}", v.name);
             refused_alpha |= v.name == "alpha"
                 && log
                     .iter()
@@ -1611,14 +1609,14 @@ fn a_state_whose_bytes_were_changed_is_refused_or_restored_whole() {
             assert_eq!(
                 outputs_after_steps(&inst, 5, h),
                 expected,
-                "{id}: a refused fmi2SetFMUstate ({} = 1e300) changed the instance",
+                "{id}: a refused fmi2SetFMUstate ({} = {HUGE:e}) changed the instance",
                 v.name
             );
             assert_eq!(inst.set_state(&state), OK, "{id}");
         }
         assert!(
             refused_alpha || id != "NdotsController",
-            "{id}: fmi2SetFMUstate of a running state with alpha = 1e300 was not refused for its law"
+            "{id}: fmi2SetFMUstate of a running state with alpha = {HUGE:e} was not refused for its law"
         );
         inst.free_state(state);
         inst.free();

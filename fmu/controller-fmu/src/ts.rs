@@ -357,7 +357,9 @@ impl<D: LawDesign> Synthesis<D> {
         let design = D::from_values(values);
         let is_for = |slot: &Option<(D, TsLaw)>| slot.as_ref().is_some_and(|(d, _)| *d == design);
         if is_for(&self.current) {
-        } else if is_for(&self.kept) {
+            return Ok(());
+        }
+        if is_for(&self.kept) {
             std::mem::swap(&mut self.current, &mut self.kept);
         } else {
             let law = design.synthesize()?;
