@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import pathlib
 import shutil
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from typing import Union
 
 import numpy as np
@@ -35,6 +37,10 @@ from fmpy.fmi3 import FMU3Slave
 
 PathLike = Union[str, pathlib.Path]
 
+#: The controller FMUs: one interface, swapped by file name.
+CONTROLLERS = ("PidController", "TsController", "NdotsController")
+#: Loads of the paper's experiments [kg].
+LOADS = (0.0, 2.5)
 #: Controller inputs, in the order they are set.
 CONTROLLER_INPUTS = ("y_ref", "v_ref", "a_ref", "y", "v")
 #: Recorded controller outputs besides p_cmd, when the controller has them.
@@ -255,3 +261,102 @@ def tracking_metrics(result: Mapping[str, np.ndarray], t_from: float = 0.5) -> d
     mask = result["t"] >= t_from - 1e-12
     e = result["y_ref"][mask] - result["y"][mask]
     return {"max": float(np.max(np.abs(e))), "rms": float(np.sqrt(np.mean(e * e)))}
+
+
+#: One run of the paper's study: controller, condition, load [kg] and the controller's parameters.
+Configuration = tuple[str, str, float, tuple[tuple[str, float], ...]]
+
+
+def study_configurations() -> list[Configuration]:
+    """Every run of the paper's study: each controller in conditions a, b and c at each load, and
+    NDOTS with the exact inversion in condition a."""
+    runs = []
+    for condition in ("a", "b", "c"):
+        for load in LOADS:
+            for controller in CONTROLLERS:
+                # In condition a the plant equals the controller's model, so the controller is told
+                # the load; in b and c it is not (docs/paper-reading.md).
+                told = (("load", load),) if condition == "a" else ()
+                runs.append((controller, condition, load, told))
+    runs.append(("NdotsController", "a", 0.0, (("inversion", 1),)))
+    return runs
+
+
+def run_configuration(fmu_dir: PathLike, config: Configuration,
+                      plant_fmu: PathLike) -> dict[str, np.ndarray]:
+    """The closed loop of one configuration through the FMUs of ``fmu_dir``; the condition's plant
+    parameters are taken from ``plant_fmu``'s start values, so that two folders' runs get the same."""
+    controller, condition, load, controller_params = config
+    return run_closed_loop(
+        pathlib.Path(fmu_dir) / f"{controller}.fmu",
+        plant_params=condition_plant_params(plant_fmu, condition, load),
+        controller_params=dict(controller_params),
+    )
+
+
+def _run_job(job: tuple[pathlib.Path, Configuration, pathlib.Path]) -> dict[str, np.ndarray]:
+    return run_configuration(*job)
+
+
+@dataclass(frozen=True)
+class Difference:
+    """How a run through other FMUs differs from the reference run of the same configuration."""
+
+    #: Largest |other - reference| over every recorded signal and sample.
+    worst: float
+    #: Samples per signal.
+    samples: int
+    #: Whether every signal holds the same float64 bit patterns (so -0.0 differs from 0.0).
+    same_bits: bool
+
+
+def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    return a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
+def difference(reference: Mapping[str, np.ndarray], other: Mapping[str, np.ndarray]) -> Difference:
+    """Largest difference and bit equality of two runs that recorded the same signals."""
+    if reference.keys() != other.keys():
+        raise ValueError(f"the runs recorded other signals: {sorted(reference)} / {sorted(other)}")
+    worst = max(float(np.max(np.abs(reference[n] - other[n]))) for n in reference)
+    bits = all(_same_bits(reference[n], other[n]) for n in reference)
+    return Difference(worst, len(reference["t"]), bits)
+
+
+@dataclass(frozen=True)
+class Study:
+    """The paper's study through fmpy: tracking metrics of every configuration through the FMUs of
+    one folder, and how the runs of some configurations through other folders differ, keyed by
+    (the folder's label, the configuration)."""
+
+    metrics: dict[Configuration, dict[str, float]]
+    differences: dict[tuple[str, Configuration], Difference]
+
+
+def run_study(fmu_dir: PathLike, configs: list[Configuration],
+              others: Mapping[str, tuple[PathLike, Collection[Configuration]]] | None = None,
+              workers: int = 2) -> Study:
+    """Runs every configuration through ``fmu_dir`` and, for each label of ``others``, its
+    configurations again through its folder: ``workers`` loops at a time in one process pool,
+    each loop once. Every run takes the plant parameters from ``fmu_dir``'s PamPlant."""
+    fmu_dir = pathlib.Path(fmu_dir)
+    others = others or {}
+    plant = fmu_dir / "PamPlant.fmu"
+    metrics: dict[Configuration, dict[str, float]] = {}
+    differences: dict[tuple[str, Configuration], Difference] = {}
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = {}
+        for config in configs:
+            futures[None, config] = pool.submit(_run_job, (fmu_dir, config, plant))
+            for label, (folder, compared) in others.items():
+                if config in compared:
+                    futures[label, config] = pool.submit(_run_job, (pathlib.Path(folder), config, plant))
+        # In submission order, so that at most a few trajectories are held at a time.
+        for config in configs:
+            reference = futures.pop((None, config)).result()
+            metrics[config] = tracking_metrics(reference)
+            for label, (_, compared) in others.items():
+                if config in compared:
+                    differences[label, config] = difference(reference, futures.pop((label, config)).result())
+    return Study(metrics, differences)

@@ -13,12 +13,15 @@ from pathlib import Path
 
 import pytest
 from fmpy import extract
+
+import closed_loop
 from fmpy.fmi1 import printLogMessage
 from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.logging import addLoggerProxy
 
 REPO = Path(__file__).resolve().parent.parent
 FMU_DIR = REPO / "target" / "fmu"
+FMU3_DIR = REPO / "target" / "fmu3"
 PACKAGER = "cargo run --release -p fmu-pack"
 
 _MEASUREMENTS = pytest.StashKey[list[tuple[str, str]]]()
@@ -110,6 +113,41 @@ def unzipped_fmu(fmu_path: Callable[[str], Path],
         return cache[identifier]
 
     return get
+
+
+def fmi3_compared(configs: list[closed_loop.Configuration]) -> list[closed_loop.Configuration]:
+    """The configurations of the study that the FMI 3.0 FMUs run too: each controller in each
+    condition at load 0."""
+    return [c for c in configs if c[2] == 0.0 and all(name == "load" for name, _ in c[3])]
+
+
+#: The configuration that the mixed folders run: NDOTS in condition b at load 0.
+MIXED_CONFIGURATION: closed_loop.Configuration = ("NdotsController", "b", 0.0, ())
+#: The mixed folders, by which side is FMI 3.0: the plant and the reference, or the controller.
+MIXED_SIDES = ("plant", "controller")
+
+
+@pytest.fixture(scope="session")
+def study(fmu_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> closed_loop.Study:
+    """The paper's study through fmpy, every loop once per session, two at a time (the machine has
+    two cores): every configuration through the FMI 2.0 FMUs of target/fmu, as the reference of
+    the others; the configurations of fmi3_compared through the FMI 3.0 FMUs of target/fmu3
+    (label "fmi3"); and MIXED_CONFIGURATION through folders mixing both standards (labels
+    "mixed plant", "mixed controller": which side is FMI 3.0). The runs through FMI 3.0 FMUs are
+    left out when those are not all packed (the FMI 3.0 tests then fail on the missing file)."""
+    configs = closed_loop.study_configurations()
+    identifiers = ("PamPlant", "PamReference", *closed_loop.CONTROLLERS)
+    others = {}
+    if all((FMU3_DIR / f"{i}.fmu").is_file() for i in identifiers):
+        others["fmi3"] = (FMU3_DIR, fmi3_compared(configs))
+        for side in MIXED_SIDES:
+            folder = tmp_path_factory.mktemp(f"mixed_{side}")
+            for identifier in ("PamPlant", "PamReference", MIXED_CONFIGURATION[0]):
+                fmi3 = (identifier == MIXED_CONFIGURATION[0]) == (side == "controller")
+                source = (FMU3_DIR if fmi3 else fmu_dir) / f"{identifier}.fmu"
+                (folder / f"{identifier}.fmu").write_bytes(source.read_bytes())
+            others[f"mixed {side}"] = (folder, [MIXED_CONFIGURATION])
+    return closed_loop.run_study(fmu_dir, configs, others)
 
 
 @pytest.fixture(scope="session")

@@ -5,6 +5,8 @@
 # committed). Installs cargo-fuzz when missing; without a nightly toolchain it says so and exits
 # 0, fuzzing nothing.
 #   bash tests/fuzz.sh [TARGET...]      FUZZ_SECONDS=600 bash tests/fuzz.sh fmu_plant
+#   bash tests/fuzz.sh --build-only     builds the targets, runs none (the test command builds them
+#                                       beside the fmpy suite)
 # Needs the packed FMUs (target/fmu); packs them when they are missing.
 set -euo pipefail
 
@@ -12,6 +14,11 @@ REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$REPO"
 DIR=tests/fuzz
 SECONDS_PER_TARGET="${FUZZ_SECONDS:-20}"
+build_only=0
+if [ "${1:-}" = --build-only ]; then
+    build_only=1
+    shift
+fi
 
 if ! cargo +nightly --version >/dev/null 2>&1; then
     echo "fuzz: SKIPPED, no nightly toolchain (rustup toolchain install nightly): no target was fuzzed"
@@ -21,7 +28,6 @@ if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
     echo "fuzz: installing cargo-fuzz"
     cargo install --locked cargo-fuzz
 fi
-[ -f target/fmu/PamPlant.fmu ] || cargo run --release -p fmu-pack
 
 # No sanitizer: the code under test is safe Rust apart from the FMI boundaries, and the FMU
 # targets check those boundaries' contracts themselves; debug assertions catch overflow.
@@ -29,6 +35,8 @@ FLAGS=(--fuzz-dir "$DIR" --sanitizer none --debug-assertions)
 build_start=$SECONDS
 cargo +nightly fuzz build "${FLAGS[@]}"
 echo "fuzz: build took $((SECONDS - build_start)) s"
+[ "$build_only" = 0 ] || exit 0
+[ -f target/fmu/PamPlant.fmu ] || cargo run --release -p fmu-pack
 
 if [ $# -gt 0 ]; then targets=("$@"); else mapfile -t targets < <(cargo +nightly fuzz list --fuzz-dir "$DIR"); fi
 # One libFuzzer process per core: each target runs on one.

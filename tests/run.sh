@@ -35,33 +35,37 @@ step() {
     seconds+=($((SECONDS - start)))
 }
 
-# The memcheck runs on one core (valgrind runs one thread at a time), so it runs beside the steps
-# after it: its lines come prefixed with "valgrind| ", and it is waited for before the summary.
-# background_step NAME COMMAND...: starts it; finish_background: waits and records it like step.
-bg_name="" bg_pid="" bg_status=""
+# The memcheck runs on one core (valgrind runs one thread at a time) and the fuzz crate's nightly
+# build mostly on one too, while most of the fmpy suite is one Python process: so both run beside
+# the steps after them, at a lower priority than those, their lines prefixed with their names.
+# Each is waited for before the step that needs it, or before the summary.
+# background_step NAME COMMAND...: starts it; finish_background NAME: waits and records it like step.
+declare -A bg_pid=() bg_status=()
 background_step() {
-    bg_name="$1"; shift
-    bg_status="$(mktemp)"
+    local name="$1"; shift
+    bg_status[$name]="$(mktemp)"
     echo
-    echo "==> $bg_name [$(clock)], beside the next steps, lines prefixed '$bg_name| ': $*"
+    echo "==> $name [$(clock)], beside the next steps, lines prefixed '$name| ': $*"
     (
         start=$SECONDS
-        "$@" 2>&1 | sed -u "s/^/$bg_name| /"
-        echo "${PIPESTATUS[0]} $((SECONDS - start))" >"$bg_status"
+        nice -n 5 "$@" 2>&1 | sed -u "s/^/$name| /"
+        echo "${PIPESTATUS[0]} $((SECONDS - start))" >"${bg_status[$name]}"
     ) &
-    bg_pid=$!
+    bg_pid[$name]=$!
 }
 finish_background() {
-    [ -n "$bg_pid" ] || return 0
-    wait "$bg_pid"
+    local name="$1"
+    [ -n "${bg_pid[$name]:-}" ] || return 0
+    wait "${bg_pid[$name]}"
     local code=1 took=0
-    read -r code took <"$bg_status" || true
-    rm -f "$bg_status"
+    read -r code took <"${bg_status[$name]}" || true
+    rm -f "${bg_status[$name]}"
     echo
-    echo "==> $bg_name [$(clock)]: finished, exit code $code"
+    echo "==> $name [$(clock)]: finished, exit code $code"
     if [ "$code" = 0 ]; then results+=(PASS); else results+=(FAIL); failed=$((failed + 1)); fi
-    names+=("$bg_name") seconds+=("$took")
-    bg_pid=""
+    names+=("$name") seconds+=("$took")
+    unset "bg_pid[$name]"
+    [ "$code" = 0 ]
 }
 # On an interrupt, the background step goes too, with everything it started.
 kill_tree() {
@@ -69,7 +73,7 @@ kill_tree() {
     for child in $(pgrep -P "$1"); do kill_tree "$child"; done
     kill "$1" 2>/dev/null
 }
-trap '[ -z "$bg_pid" ] || kill_tree "$bg_pid"; exit 130' INT TERM
+trap 'for p in "${bg_pid[@]}"; do kill_tree "$p"; done; exit 130' INT TERM
 
 skip() {
     echo
@@ -106,16 +110,23 @@ if passed setup; then
         # The build and the pack steps are done: the scripts below do not build or pack again.
         export PAM_BUILT=1
         background_step valgrind bash tests/valgrind.sh
+        nightly=0
+        cargo +nightly --version >/dev/null 2>&1 && nightly=1
+        [ "$nightly" = 1 ] && background_step fuzz-build bash tests/fuzz.sh --build-only
         step pytest run_pytest "$@"
         step wine bash tests/wine.sh
-        if cargo +nightly --version >/dev/null 2>&1; then
-            step fuzz bash tests/fuzz.sh
+        if [ "$nightly" = 1 ]; then
+            if finish_background fuzz-build; then
+                step fuzz bash tests/fuzz.sh
+            else
+                skip fuzz fuzz-build
+            fi
         else
             echo
             echo "==> fuzz: not run: no nightly toolchain (rustup toolchain install nightly)"
             names+=(fuzz) results+=(n/a) seconds+=(0)
         fi
-        finish_background
+        finish_background valgrind
     else
         skip pytest pack
         skip valgrind pack

@@ -7,14 +7,13 @@ NDOTS ~0.40 mm, condition b NDOTS ~0.48 mm, PID ~0.95 mm, TS ~3.8-4.1 mm). A res
 than that reference is as suspect as a worse one, so the T-S results also have lower bounds at
 75 % of the reference values.
 
-Every configuration runs once per session, two at a time (the machine has two cores).
+Every configuration runs once per session, two at a time (conftest's `study`).
 """
 
 from __future__ import annotations
 
 import math
 import shutil
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -27,15 +26,8 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
-from closed_loop import (
-    CONTROLLER_INPUTS,
-    condition_plant_params,
-    run_closed_loop,
-    tracking_metrics,
-)
+from closed_loop import CONTROLLER_INPUTS, CONTROLLERS, LOADS
 
-CONTROLLERS = ("PidController", "TsController", "NdotsController")
-LOADS = (0.0, 2.5)
 MM = 1e-3
 #: docs/paper-reading.md: holding pressure of the nominal plant at y = 0, M = 1 kg.
 NOMINAL_HOLDING_PRESSURE = 30_304.29
@@ -76,38 +68,10 @@ class Instance:
         shutil.rmtree(self.unzipdir, ignore_errors=True)
 
 
-def _configurations() -> list[tuple[str, str, float, tuple[tuple[str, float], ...]]]:
-    """(controller, condition, load, controller parameters) of every run the tests and the table use."""
-    runs = []
-    for condition in ("a", "b", "c"):
-        for load in LOADS:
-            for controller in CONTROLLERS:
-                # In condition a the plant equals the controller's model, so the controller is told
-                # the load; in b and c it is not (docs/paper-reading.md).
-                told = (("load", load),) if condition == "a" else ()
-                runs.append((controller, condition, load, told))
-    runs.append(("NdotsController", "a", 0.0, (("inversion", 1),)))
-    return runs
-
-
-def _run(fmu_dir: Path, config) -> dict[str, float]:
-    controller, condition, load, controller_params = config
-    plant_params = condition_plant_params(fmu_dir / "PamPlant.fmu", condition, load)
-    result = run_closed_loop(
-        fmu_dir / f"{controller}.fmu",
-        plant_params=plant_params,
-        controller_params=dict(controller_params),
-    )
-    return tracking_metrics(result)
-
-
 @pytest.fixture(scope="session")
-def metrics(fmu_dir: Path, report) -> dict:
+def metrics(study, report) -> dict:
     """Max and RMS tracking error [m] of every configuration, keyed by its tuple."""
-    configs = _configurations()
-    with ProcessPoolExecutor(max_workers=2) as pool:
-        results = list(pool.map(_run, [fmu_dir] * len(configs), configs))
-    table = dict(zip(configs, results))
+    table = study.metrics
     for (controller, condition, load, params), m in table.items():
         extra = "".join(f", {k} = {v}" for k, v in params if k != "load")
         report(

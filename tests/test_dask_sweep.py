@@ -19,13 +19,13 @@ import sys
 import pytest
 from distributed import Client, LocalCluster
 
+from closed_loop import CONTROLLERS
 from conftest import REPO
 
 PAMSIM = REPO / "target" / "release" / "pamsim"
 #: Equality bound between pamsim and the Dask example [m]: the same FMUs stepped in the same order
 #: agree bit for bit; 1e-12 m leaves room for summing the RMS in another order.
 SAME_ERROR = 1e-12
-CONTROLLERS = ("PidController", "TsController", "NdotsController")
 
 
 def _example():

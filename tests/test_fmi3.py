@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import zipfile
 from xml.etree import ElementTree
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import fmpy
@@ -16,12 +15,19 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from closed_loop import condition_plant_params, run_closed_loop
-from conftest import FMU_DIR, MODEL_EXCHANGE, PACKAGER, REPO, fmu_file, workspace_fmus
+from closed_loop import CONTROLLERS
+from conftest import (
+    FMU3_DIR,
+    MIXED_CONFIGURATION,
+    MIXED_SIDES,
+    MODEL_EXCHANGE,
+    PACKAGER,
+    REPO,
+    fmu_file,
+    workspace_fmus,
+)
 
-FMU3_DIR = REPO / "target" / "fmu3"
 IDENTIFIERS = workspace_fmus()
-CONTROLLERS = ("PidController", "TsController", "NdotsController")
 #: FMI 2.0 type names and their FMI 3.0 names, for the variables both descriptions declare.
 TYPES_2_TO_3 = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
 
@@ -99,40 +105,15 @@ def test_simulate_fmu_runs_each_alone_as_the_fmi2_fmu_does(identifier):
         assert np.array_equal(results[0][name], results[1][name]), name
 
 
-def _same_bits(a, b) -> bool:
-    """Whether two signals hold the same float64 bit patterns (so -0.0 differs from 0.0)."""
-    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    return a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64))
-
-
-def _loop_difference(config) -> tuple[float, int, bool]:
-    """Largest |FMI 3.0 - FMI 2.0| over every recorded signal, the number of samples, and
-    whether every signal is equal bit for bit."""
-    controller, condition, fmu3_dirs = config
-    runs = []
-    for folder in (FMU_DIR, *fmu3_dirs):
-        plant_params = condition_plant_params(FMU_DIR / "PamPlant.fmu", condition)
-        runs.append(run_closed_loop(Path(folder) / f"{controller}.fmu", plant_params=plant_params))
-    worst = 0.0
-    bits = True
-    for other in runs[1:]:
-        assert runs[0].keys() == other.keys()
-        for name in runs[0]:
-            worst = max(worst, float(np.max(np.abs(runs[0][name] - other[name]))))
-            bits = bits and _same_bits(runs[0][name], other[name])
-    return worst, len(runs[0]["t"]), bits
-
-
 @pytest.fixture(scope="session")
-def loop_differences(report) -> dict:
-    configs = [(c, cond, (FMU3_DIR,)) for cond in ("a", "b", "c") for c in CONTROLLERS]
+def loop_differences(study, report) -> dict:
+    """Per (controller, condition): how the study's FMI 3.0 run differs from its FMI 2.0 run."""
     for identifier in ("PamPlant", "PamReference", *CONTROLLERS):
         fmu_file(identifier)
         fmu3_file(identifier)
-    with ProcessPoolExecutor(max_workers=2) as pool:
-        results = dict(zip(configs, pool.map(_loop_difference, configs)))
-    for (controller, condition, _), (worst, n, _) in results.items():
-        report(f"FMI 3.0 vs FMI 2.0 closed loop {condition}, {controller}", f"max |difference| {worst:g} over {n} samples")
+    results = {(config[0], config[1]): d for (label, config), d in study.differences.items() if label == "fmi3"}
+    for (controller, condition), d in results.items():
+        report(f"FMI 3.0 vs FMI 2.0 closed loop {condition}, {controller}", f"max |difference| {d.worst:g} over {d.samples} samples")
     return results
 
 
@@ -140,23 +121,23 @@ def loop_differences(report) -> dict:
 @pytest.mark.parametrize("controller", CONTROLLERS)
 def test_fmu3slave_closed_loop_equals_the_fmi2_loop_bit_for_bit(loop_differences, controller, condition):
     """20 s at h = 1e-4 s, load 0: every signal of every sample equal (difference 0)."""
-    worst, n, bits = loop_differences[(controller, condition, (FMU3_DIR,))]
-    assert n == 200_001
-    assert worst == 0.0
-    assert bits, "a signal differs in its bits (a signed zero)"
+    d = loop_differences[(controller, condition)]
+    assert d.samples == 200_001
+    assert d.worst == 0.0
+    assert d.same_bits, "a signal differs in its bits (a signed zero)"
 
 
-@pytest.mark.parametrize("fmi3_side", ("plant", "controller"))
-def test_a_mixed_loop_equals_both(tmp_path, report, fmi3_side):
+@pytest.mark.parametrize("fmi3_side", MIXED_SIDES)
+def test_a_mixed_loop_equals_both(study, report, fmi3_side):
     """FMI 3.0 plant and reference with an FMI 2.0 controller, and the other way round: the FMI
-    2.0 loop, bit for bit."""
-    plant_side = fmu3_file if fmi3_side == "plant" else fmu_file
-    controller_side = fmu_file if fmi3_side == "plant" else fmu3_file
-    for identifier in ("PamPlant", "PamReference"):
-        (tmp_path / f"{identifier}.fmu").write_bytes(plant_side(identifier).read_bytes())
-    (tmp_path / "NdotsController.fmu").write_bytes(controller_side("NdotsController").read_bytes())
-    worst, n, bits = _loop_difference(("NdotsController", "b", (tmp_path,)))
+    2.0 loop, bit for bit (conftest's study runs them)."""
+    for identifier in ("PamPlant", "PamReference", MIXED_CONFIGURATION[0]):
+        fmu_file(identifier)
+        fmu3_file(identifier)
+    d = study.differences[f"mixed {fmi3_side}", MIXED_CONFIGURATION]
     what = "plant and reference" if fmi3_side == "plant" else "NDOTS"
-    report(f"mixed loop (FMI 3.0 {what}, the rest FMI 2.0), condition b", f"max |difference| {worst:g}")
-    assert worst == 0.0
-    assert bits
+    condition = MIXED_CONFIGURATION[1]
+    report(f"mixed loop (FMI 3.0 {what}, the rest FMI 2.0), condition {condition}", f"max |difference| {d.worst:g}")
+    assert d.samples == 200_001
+    assert d.worst == 0.0
+    assert d.same_bits
