@@ -7,7 +7,8 @@ The FMUs are the packager's output, target/fmu/<modelIdentifier>.fmu. A test tha
 from __future__ import annotations
 
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ProcessPoolExecutor
 from ctypes import byref
 from pathlib import Path
 
@@ -15,6 +16,8 @@ import pytest
 from fmpy import extract
 
 import closed_loop
+import numpy as np
+import plant_reference
 from fmpy.fmi1 import printLogMessage
 from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.logging import addLoggerProxy
@@ -148,6 +151,43 @@ def study(fmu_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> closed_loo
                 (folder / f"{identifier}.fmu").write_bytes(source.read_bytes())
             others[f"mixed {side}"] = (folder, [MIXED_CONFIGURATION])
     return closed_loop.run_study(fmu_dir, configs, others)
+
+
+def aggressive_input(h: float, duration: float) -> np.ndarray:
+    """plant_reference's aggressive input sampled at the communication points k h, k = 0 .. N - 1,
+    N = duration / h."""
+    return plant_reference.aggressive_profile(np.arange(round(duration / h)) * h)
+
+
+class RadauReferences:
+    """Radau references of PamPlant (plant_reference.simulate) under the aggressive input held over
+    each step, each solved once per session, two at a time in a pool of processes. ``prefetch``
+    starts the solves a test will need, ``get`` waits for one (starting it if need be). A case is
+    its parameters, step and duration, and an external force at the communication points."""
+
+    def __init__(self, pool: ProcessPoolExecutor):
+        self._pool = pool
+        self._solves: dict[tuple, Future] = {}
+
+    def prefetch(self, params: plant_reference.PlantParams, h: float, duration: float,
+                 f_ext: np.ndarray | None = None) -> Future:
+        key = (params, h, duration, None if f_ext is None else tuple(f_ext))
+        if key not in self._solves:
+            self._solves[key] = self._pool.submit(plant_reference.simulate, params,
+                                                  aggressive_input(h, duration), h, f_ext)
+        return self._solves[key]
+
+    def get(self, params: plant_reference.PlantParams, h: float, duration: float,
+            f_ext: np.ndarray | None = None) -> plant_reference.Trajectory:
+        return self.prefetch(params, h, duration, f_ext).result()
+
+
+@pytest.fixture(scope="session")
+def radau_references() -> Iterator[RadauReferences]:
+    """The session's Radau references (RadauReferences), shared by every module that compares
+    with one, so a case two modules check is solved once."""
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        yield RadauReferences(pool)
 
 
 @pytest.fixture(scope="session")

@@ -81,16 +81,30 @@ to = "plant.p_cmd"
     return rows, int(events.group(1)), done.stdout
 
 
-@pytest.mark.parametrize("tau_p", [0.0, 0.03])
-@pytest.mark.parametrize("load", [0.0, 2.5])
-def test_pamsim_model_exchange_matches_radau(profile_fmu: Path, fmu_path, tmp_path: Path,
+#: The cases: (load [kg], tau_p [s]).
+CASES = [(load, tau_p) for load in (0.0, 2.5) for tau_p in (0.0, 0.03)]
+
+
+def case_params(load: float, tau_p: float) -> ref.PlantParams:
+    return ref.PlantParams(load=load, tau_p=tau_p)
+
+
+@pytest.fixture(scope="module")
+def references(radau_references):
+    """The session's Radau references, with every case of this module started at once."""
+    for load, tau_p in CASES:
+        radau_references.prefetch(case_params(load, tau_p), STEP, DURATION)
+    return radau_references
+
+
+@pytest.mark.parametrize(("load", "tau_p"), CASES)
+def test_pamsim_model_exchange_matches_radau(profile_fmu: Path, fmu_path, tmp_path: Path, references,
                                              report, load: float, tau_p: float) -> None:
     if not PAMSIM.is_file():
         pytest.fail(f"{PAMSIM} is missing: cargo build --release -p pamsim", pytrace=False)
     rows, events, _ = run_me(tmp_path, profile_fmu, fmu_path("PamPlant"), load, tau_p)
     n = round(DURATION / STEP)
-    u = ref.aggressive_profile(np.arange(n) * STEP)
-    reference = ref.simulate(ref.PlantParams(load=load, tau_p=tau_p), u, STEP)
+    reference = references.get(case_params(load, tau_p), STEP, DURATION)
     assert len(rows) == n + 1
     np.testing.assert_array_equal(rows[:, 0], reference.t)
     error = float(np.max(np.abs(rows[:, 1] - reference.y)))

@@ -7,7 +7,6 @@ packed PamPlant.fmu with fmpy, holding p_cmd over each communication step (DESIG
 from __future__ import annotations
 
 import math
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,6 +16,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Slave
 
 import plant_reference as ref
+from conftest import aggressive_input
 from plant_reference import PlantParams, Trajectory
 
 #: Duration of the aggressive profile runs [s]: two periods of its slow component, with reversals.
@@ -62,7 +62,7 @@ def external_force(h: float, duration: float) -> np.ndarray:
 
 def profile(h: float, duration: float = DURATION) -> np.ndarray:
     """The aggressive input sampled at the communication points k h, k = 0 .. N - 1."""
-    return ref.aggressive_profile(np.arange(round(duration / h)) * h)
+    return aggressive_input(h, duration)
 
 
 def parameter_values(params: PlantParams) -> dict[str, float]:
@@ -73,16 +73,15 @@ def parameter_values(params: PlantParams) -> dict[str, float]:
 
 
 @pytest.fixture(scope="session")
-def radau() -> dict[str, Trajectory]:
-    """Radau reference trajectories of every case, solved once, in parallel (the slow part)."""
-    cases = [(*case, DURATION) for case in CASES + LAG_CASES] + STEP_LIMIT_CASES
-    with ProcessPoolExecutor(max_workers=2) as pool:
-        futures = {name: pool.submit(ref.simulate, params, profile(h, duration), h)
-                   for name, params, h, duration in cases}
-        name, params, h, duration = EFFECTS_CASE
-        futures[name] = pool.submit(ref.simulate, params, profile(h, duration), h,
-                                    external_force(h, duration))
-        return {name: future.result() for name, future in futures.items()}
+def radau(radau_references) -> dict[str, Trajectory]:
+    """Radau reference trajectories of every case (the slow part), solved in parallel."""
+    cases = [(*case, DURATION, None) for case in CASES + LAG_CASES]
+    cases += [(*case, None) for case in STEP_LIMIT_CASES]
+    name, params, h, duration = EFFECTS_CASE
+    cases.append((name, params, h, duration, external_force(h, duration)))
+    solves = {name: radau_references.prefetch(params, h, duration, f_ext)
+              for name, params, h, duration, f_ext in cases}
+    return {name: solve.result() for name, solve in solves.items()}
 
 
 # --- the reference against closed-form solutions ------------------------------------------------
