@@ -5,6 +5,8 @@
 # committed). Installs cargo-fuzz when missing; without a nightly toolchain it says so and exits
 # 0, fuzzing nothing.
 #   bash tests/fuzz.sh [TARGET...]      FUZZ_SECONDS=600 bash tests/fuzz.sh fmu_plant
+#   FUZZ_RUNS=10000000 bash tests/fuzz.sh scenario     stops each target after that many
+#                                       executions instead (and after FUZZ_SECONDS if also set)
 #   bash tests/fuzz.sh --build-only     builds the targets, runs none (the test command builds them
 #                                       beside the fmpy suite)
 # Needs the packed FMUs (target/fmu); packs them when they are missing.
@@ -13,7 +15,18 @@ set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$REPO"
 DIR=tests/fuzz
-SECONDS_PER_TARGET="${FUZZ_SECONDS:-20}"
+# A target stops after FUZZ_RUNS executions when that is set, else after 20 s; FUZZ_SECONDS sets
+# the time either way (0: no limit).
+if [ -n "${FUZZ_RUNS:-}" ]; then
+    SECONDS_PER_TARGET="${FUZZ_SECONDS:-0}"
+    LIMITS=(-runs="$FUZZ_RUNS" -max_total_time="$SECONDS_PER_TARGET")
+    LIMIT_TEXT="to $FUZZ_RUNS executions"
+else
+    SECONDS_PER_TARGET="${FUZZ_SECONDS:-20}"
+    LIMITS=(-max_total_time="$SECONDS_PER_TARGET")
+    LIMIT_TEXT="for $SECONDS_PER_TARGET s"
+fi
+[ "$SECONDS_PER_TARGET" = 0 ] || [ -z "${FUZZ_RUNS:-}" ] || LIMIT_TEXT="$LIMIT_TEXT or $SECONDS_PER_TARGET s"
 build_only=0
 if [ "${1:-}" = --build-only ]; then
     build_only=1
@@ -52,7 +65,7 @@ fuzz_one() {
         *) dict=("-dict=$DIR/dict/$t.dict") ;;
     esac
     if cargo +nightly fuzz run "${FLAGS[@]}" "$t" "$DIR/run/$t" "$DIR/corpus/$t" -- \
-        -max_total_time="$SECONDS_PER_TARGET" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+        "${LIMITS[@]}" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
         "${dict[@]}" >"$log" 2>&1; then
         # The last status line: executions, coverage (cov: edges, ft: features), corpus.
         sed -n 's/^#\([0-9]*\)[[:space:]]*DONE[[:space:]]*/\1 runs, /p' "$log" | sed "s/^/fuzz: $t: /"
@@ -67,7 +80,7 @@ mkdir -p "$DIR/run"
 failed=()
 for ((i = 0; i < ${#targets[@]}; i += jobs)); do
     batch=("${targets[@]:i:jobs}")
-    echo "fuzz: ${batch[*]} for ${SECONDS_PER_TARGET} s"
+    echo "fuzz: ${batch[*]} $LIMIT_TEXT"
     pids=()
     for t in "${batch[@]}"; do
         fuzz_one "$t" >"$DIR/run/$t.summary" 2>&1 &
