@@ -21,6 +21,9 @@
 //! test FMU `Decay` (see [`build_decay`]), whose model costs next to nothing, through pamsim
 //! and through fmpy. `--instructions` counts instructions per step under callgrind
 //! ([`instructions_per_step`]).
+//!
+//! The sweep's parallel scaling ([`scaling`]) runs a sweep file's loops on one thread, on every
+//! core and as one one-thread copy per core, one run of each kind per round.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -42,6 +45,9 @@ use fmi_cosim::loader::Fmu;
 use fmi_cosim::master::{System, load_fmus};
 use fmi_cosim::record::{CsvRecorder, MemoryRecorder, NoRecorder};
 use fmi_cosim::scenario::{Scenario, Value};
+
+pub mod scaling;
+pub use scaling::{Scaling, SweepOptions};
 
 /// Model time of a full benchmark run [s] (200 000 steps).
 pub const STOP: f64 = compare::STOP;
@@ -133,6 +139,24 @@ pub enum BenchError {
         /// The operating system's reason.
         source: std::io::Error,
     },
+    /// The sweep of the scaling runs could not be read, loaded or planned.
+    #[error("sweep scaling, {}: {source} (--no-sweep skips it)", file.display())]
+    Sweep {
+        /// The sweep file.
+        file: PathBuf,
+        /// What failed.
+        source: Box<Error>,
+    },
+    /// A sweep run gave other rows than the sweep on one thread.
+    #[error("sweep scaling, {}: {run} gave other results than 1 thread ({what})", file.display())]
+    SweepDiffers {
+        /// The sweep file.
+        file: PathBuf,
+        /// Which run: on the threads, or a one-thread copy.
+        run: &'static str,
+        /// The first row that differs, or the row counts.
+        what: String,
+    },
     /// The fmpy script failed or printed something else than its result.
     #[error("fmpy benchmark {}: {reason}", script.display())]
     Fmpy {
@@ -148,7 +172,10 @@ impl BenchError {
     pub fn exit_code(&self) -> i32 {
         match self {
             BenchError::Runtime(e) => e.exit_code(),
-            BenchError::Disagree { .. } | BenchError::NoRecording { .. } => 1,
+            BenchError::Sweep { source, .. } => source.exit_code(),
+            BenchError::Disagree { .. }
+            | BenchError::NoRecording { .. }
+            | BenchError::SweepDiffers { .. } => 1,
             _ => 2,
         }
     }
@@ -182,6 +209,8 @@ pub struct Options {
     /// The pamsim executable, to time the whole process of `pamsim run --out` on the built-in
     /// scenario, or `None` to skip that.
     pub pamsim: Option<PathBuf>,
+    /// The sweep whose parallel scaling is measured, or why it is not.
+    pub sweep: Result<SweepOptions, String>,
 }
 
 /// Durations of repeated runs of one measurement.
@@ -273,6 +302,8 @@ pub struct Report {
     /// Instructions per step of the NDOTS loop through pamsim, or why they were not counted;
     /// `None` when not asked for (set by the caller, see [`instructions_per_step`]).
     pub instructions: Option<String>,
+    /// The sweep's parallel scaling, or why it was not measured.
+    pub sweep: Result<Scaling, String>,
 }
 
 /// Two instances of the C test FMU `Decay`, `a.x -> b.u`, over the benchmark's model time:
@@ -775,6 +806,11 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         ..Way::default()
     };
 
+    let mut sweep = match &options.sweep {
+        Ok(o) => Ok(scaling::Runner::new(o)?),
+        Err(why) => Err(why.clone()),
+    };
+
     let design_error = |controller| move |source| BenchError::Design { controller, source };
     let mut commands = Vec::with_capacity(usize::try_from(steps).unwrap_or(0));
     run_direct(ndots, steps, Some(&mut commands)).map_err(design_error("NDOTS"))?;
@@ -843,6 +879,9 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
                 Err(why) => process = Err(why),
             }
         }
+        if let Ok(runner) = &mut sweep {
+            runner.round(counted)?;
+        }
     }
 
     if let Some(runner) = &options.fmpy {
@@ -897,6 +936,7 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
             Err(reason) => Err(reason),
         },
         instructions: None,
+        sweep: sweep.map(scaling::Runner::finish),
     })
 }
 
@@ -1188,6 +1228,43 @@ pub fn targets(report: &Report) -> Vec<Target> {
         bound: format!("< {} ms", SYNTHESIS_MAX.as_millis()),
         met: judged(s < SYNTHESIS_MAX),
     });
+    let percent = |x: f64| format!("{:.1} %", x * 1e2);
+    let efficiency_bound = format!(">= {}", percent(scaling::EFFICIENCY_MIN));
+    let setup_bound = format!("< {}", percent(scaling::SETUP_SHARE_MAX));
+    match &report.sweep {
+        Ok(sc) => {
+            let (e, share) = (sc.efficiency(), sc.setup_share());
+            out.push(Target {
+                name: format!(
+                    "sweep, parallel efficiency 1 -> {} threads (the machine's own: {})",
+                    sc.threads,
+                    percent(sc.machine_efficiency())
+                ),
+                measured: percent(e),
+                bound: efficiency_bound,
+                met: judged(e >= scaling::EFFICIENCY_MIN),
+            });
+            out.push(Target {
+                name: "sweep, per-sample setup / sample".into(),
+                measured: percent(share),
+                bound: setup_bound,
+                met: judged(share < scaling::SETUP_SHARE_MAX),
+            });
+        }
+        Err(why) => {
+            for (name, bound) in [
+                ("sweep, parallel efficiency", efficiency_bound),
+                ("sweep, per-sample setup / sample", setup_bound),
+            ] {
+                out.push(Target {
+                    name: name.into(),
+                    measured: format!("not run: {why}"),
+                    bound,
+                    met: None,
+                });
+            }
+        }
+    }
     out
 }
 
@@ -1311,11 +1388,62 @@ pub fn table(report: &Report) -> String {
     if let Some(i) = &report.instructions {
         let _ = writeln!(s, "\nInstructions per step: {i}.");
     }
+    if let Ok(sc) = &report.sweep {
+        scaling_table(&mut s, sc);
+    }
 
     ratios(&mut s, report);
     target_table(&mut s, report);
     agreement(&mut s, report);
     s
+}
+
+/// The sweep's runs: times, loops per second, efficiencies and the setup's share.
+fn scaling_table(s: &mut String, sc: &Scaling) {
+    let _ = writeln!(
+        s,
+        "\nSweep scaling, {}: {} samples, {} loops of {} s, medians of {} run(s):\n",
+        sc.file.display(),
+        sc.samples,
+        sc.loops,
+        sc.model_time,
+        sc.one.runs.len()
+    );
+    let _ = writeln!(s, "| run | wall time | loops/s | |");
+    let _ = writeln!(s, "| --- | ---: | ---: | --- |");
+    let n = sc.threads;
+    let rows = [
+        ("1 thread".to_owned(), sc.one.median(), 1, String::new()),
+        (
+            format!("{n} threads"),
+            sc.many.median(),
+            1,
+            format!("parallel efficiency {:.1} %", sc.efficiency() * 1e2),
+        ),
+        (
+            format!("{n} one-thread runs at once"),
+            sc.copies.median(),
+            n,
+            format!(
+                "the machine's own efficiency {:.1} %",
+                sc.machine_efficiency() * 1e2
+            ),
+        ),
+        (
+            "every loop for one step (the setup), 1 thread".to_owned(),
+            sc.setup.median(),
+            1,
+            format!("{:.1} % of the 1-thread run", sc.setup_share() * 1e2),
+        ),
+    ];
+    for (run, d, copies, note) in rows {
+        let _ = writeln!(
+            s,
+            "| {run} | {:.2} s | {:.1} | {note} |",
+            d.as_secs_f64(),
+            (copies * sc.loops) as f64 / d.as_secs_f64()
+        );
+    }
 }
 
 /// The ratios of the ways' times, per controller.

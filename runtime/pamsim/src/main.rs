@@ -111,13 +111,17 @@ run time; the row is skipped, saying why, without the checkout or cc) through pa
 Prints medians, ns per step and per FMI call (get, set, doStep), ratios and PASS or MISS per
 target: pamsim/direct <= 1.3 for each controller, fmpy/pamsim >= 50 (both on the stepping,
 setup excluded), 20 s with CSV < 0.1 s, synthesis < 50 ms. --instructions adds instructions per step of NDOTS through
-pamsim (perf stat, else valgrind --tool=callgrind: a 2 s run minus a 1 s run, / steps). Exits 0
-whatever the speed, 1 if the ways disagree.
+pamsim (perf stat, else valgrind --tool=callgrind: a 2 s run minus a 1 s run, / steps). The
+sweep's scaling runs examples/sweep.toml (--sweep FILE), cut to --sweep-samples, on 1 thread, on
+every core and as one 1-thread copy per core at once (the machine's own efficiency), and every
+loop for one step (the setup): parallel efficiency >= 95 %, setup < 5 % of a sample; every run
+must give the 1-thread run's rows. Exits 0 whatever the speed, 1 if the ways disagree.
 
 Examples:
   pamsim bench
   pamsim bench --repeat 7 --instructions
-  pamsim bench --quick --no-fmpy       # 1 s loops, 1 run: do the ways agree?";
+  pamsim bench --quick --no-fmpy       # 1 s loops, 1 run: do the ways agree?
+  pamsim bench --sweep-samples 40      # the sweep scaling on 120 loops";
 
 const SWEEP_EXAMPLES: &str = "\
 Sweep file format (TOML; relative paths are taken from the sweep file's folder):
@@ -188,6 +192,42 @@ struct Cli {
     command: Command,
 }
 
+/// The options of `pamsim bench`.
+#[derive(Debug, clap::Args)]
+struct BenchArgs {
+    /// Runs of each measurement; the table shows medians (default 3, 1 with --quick).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    repeat: Option<u16>,
+    /// Loops of 1 s instead of 20 s: checks that the ways agree, times nothing reliable.
+    #[arg(long)]
+    quick: bool,
+    /// Skip the fmpy side (no Python venv).
+    #[arg(long)]
+    no_fmpy: bool,
+    /// Python with fmpy (default: .venv/bin/python of the workspace).
+    #[arg(long, value_name = "FILE")]
+    python: Option<PathBuf>,
+    /// Folder with the five FMUs (default: target/fmu, built on demand inside the workspace).
+    #[arg(long, value_name = "DIR")]
+    fmu_dir: Option<PathBuf>,
+    /// Folder with the five FMI 3.0 FMUs timed beside them (default: target/fmu3).
+    #[arg(long, value_name = "DIR")]
+    fmu3_dir: Option<PathBuf>,
+    /// Also count instructions per step of NDOTS through pamsim (perf stat, else callgrind:
+    /// some seconds more).
+    #[arg(long)]
+    instructions: bool,
+    /// Do not time the sweep's parallel scaling.
+    #[arg(long)]
+    no_sweep: bool,
+    /// The sweep file whose scaling is timed (default: examples/sweep.toml of the workspace).
+    #[arg(long, value_name = "FILE", conflicts_with = "no_sweep")]
+    sweep: Option<PathBuf>,
+    /// Samples of each scaling run, instead of the sweep file's.
+    #[arg(long, value_name = "N", default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
+    sweep_samples: u32,
+}
+
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Compare PID, TS and NDOTS (conditions a, b, c; loads 0 and 2.5 kg): table and figures.
@@ -244,30 +284,7 @@ enum Command {
     },
     /// Time the closed loop direct (no FMI), through pamsim and through fmpy, against targets.
     #[command(after_help = BENCH_EXAMPLES)]
-    Bench {
-        /// Runs of each measurement; the table shows medians (default 3, 1 with --quick).
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
-        repeat: Option<u16>,
-        /// Loops of 1 s instead of 20 s: checks that the ways agree, times nothing reliable.
-        #[arg(long)]
-        quick: bool,
-        /// Skip the fmpy side (no Python venv).
-        #[arg(long)]
-        no_fmpy: bool,
-        /// Python with fmpy (default: .venv/bin/python of the workspace).
-        #[arg(long, value_name = "FILE")]
-        python: Option<PathBuf>,
-        /// Folder with the five FMUs (default: target/fmu, built on demand inside the workspace).
-        #[arg(long, value_name = "DIR")]
-        fmu_dir: Option<PathBuf>,
-        /// Folder with the five FMI 3.0 FMUs timed beside them (default: target/fmu3).
-        #[arg(long, value_name = "DIR")]
-        fmu3_dir: Option<PathBuf>,
-        /// Also count instructions per step of NDOTS through pamsim (perf stat, else callgrind:
-        /// some seconds more).
-        #[arg(long)]
-        instructions: bool,
-    },
+    Bench(BenchArgs),
     /// Monte Carlo sweep of a scenario over drawn parameters and controllers, on all cores.
     #[command(after_help = SWEEP_EXAMPLES)]
     Sweep {
@@ -315,24 +332,8 @@ fn main() -> ExitCode {
         .install();
     // The benchmark has errors of its own kind, with their own exit codes.
     let command = match cli.command {
-        Command::Bench {
-            repeat,
-            quick,
-            no_fmpy,
-            python,
-            fmu_dir,
-            fmu3_dir,
-            instructions,
-        } => {
-            return bench_command(
-                repeat,
-                quick,
-                no_fmpy,
-                python,
-                fmu_dir,
-                fmu3_dir,
-                instructions,
-            );
+        Command::Bench(args) => {
+            return bench_command(args);
         }
         command => command,
     };
@@ -377,20 +378,24 @@ fn execute(command: Command) -> Result<(), Error> {
         } => run_sweep(
             &sweep, samples, threads, out, &out_dir, draws_only, no_figures,
         ),
-        Command::Bench { .. } => unreachable!("handled by bench_command"),
+        Command::Bench(_) => unreachable!("handled by bench_command"),
     }
 }
 
 /// `pamsim bench`, with panics contained as in [`main`].
-fn bench_command(
-    repeat: Option<u16>,
-    quick: bool,
-    no_fmpy: bool,
-    python: Option<PathBuf>,
-    fmu_dir: Option<PathBuf>,
-    fmu3_dir: Option<PathBuf>,
-    instructions: bool,
-) -> ExitCode {
+fn bench_command(args: BenchArgs) -> ExitCode {
+    let BenchArgs {
+        repeat,
+        quick,
+        no_fmpy,
+        python,
+        fmu_dir,
+        fmu3_dir,
+        instructions,
+        no_sweep,
+        sweep,
+        sweep_samples,
+    } = args;
     let outcome = std::panic::catch_unwind(|| {
         let fmu_dir = fmu_folder(fmu_dir, &compare::FMU_FILES, compare::packed_folder(2))?;
         let fmu3_dir = fmu_folder(fmu3_dir, &compare::FMU_FILES, compare::packed_folder(3))?;
@@ -422,6 +427,12 @@ fn bench_command(
             ),
             // This very executable, run as a user runs it.
             pamsim: std::env::current_exe().ok(),
+            sweep: sweep_scaling(
+                no_sweep,
+                sweep.or_else(|| root.as_ref().map(|r| r.join("examples/sweep.toml"))),
+                sweep_samples,
+                quick.then_some(bench::QUICK_STOP),
+            ),
         };
         let mut report = bench::run(&options, &mut |line| {
             let _ = writeln!(std::io::stderr(), "{line}");
@@ -437,6 +448,28 @@ fn bench_command(
         Ok::<(), bench::BenchError>(())
     });
     finish(outcome, |e| e.exit_code())
+}
+
+/// What the benchmark's sweep scaling runs, or why it runs nothing: on every core of the
+/// machine, `file` cut to `samples`.
+fn sweep_scaling(
+    no_sweep: bool,
+    file: Option<PathBuf>,
+    samples: u32,
+    stop: Option<f64>,
+) -> Result<bench::SweepOptions, String> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    match file {
+        _ if no_sweep => Err("--no-sweep".to_owned()),
+        _ if threads < 2 => Err("one core, nothing to scale to".to_owned()),
+        None => Err("no sweep file (outside the workspace: --sweep FILE)".to_owned()),
+        Some(file) => Ok(bench::SweepOptions {
+            file,
+            samples: samples as usize,
+            threads,
+            stop,
+        }),
+    }
 }
 
 fn run(

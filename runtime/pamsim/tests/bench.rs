@@ -23,6 +23,7 @@ fn quick(fmpy: Option<FmpyRunner>) -> bench::Report {
         fmpy,
         decay_dir: Some(workspace().join("runtime/cosim/tests/data")),
         pamsim: Some(env!("CARGO_BIN_EXE_pamsim").into()),
+        sweep: Err("measured by its own test".to_owned()),
     };
     bench::run(&options, &mut |_| {}).expect("the benchmark runs and its ways agree")
 }
@@ -101,8 +102,9 @@ fn direct_and_pamsim_agree_on_every_loop() {
     // The targets are stated for 20 s loops: a quick run reports them without a verdict.
     let targets = bench::targets(&report);
     // pamsim / direct for each of the three controllers, fmpy / pamsim, FMI 3.0 / FMI 2.0, the
-    // CSV run, the every-step CSV run, the whole process, the synthesis.
-    assert_eq!(targets.len(), 9, "{targets:?}");
+    // CSV run, the every-step CSV run, the whole process, the synthesis, and the sweep's
+    // efficiency and setup share (not run here, so without a verdict either way).
+    assert_eq!(targets.len(), 11, "{targets:?}");
     // The every-step run wrote a row per communication point and a column per recorded signal
     // with time; the whole process ran.
     let steps = (QUICK_STOP / 1e-4).round() as u64;
@@ -159,8 +161,28 @@ fn command_prints_the_table() {
         "--instructions",
         "--fmu-dir",
         &dir,
+        "--sweep-samples",
+        "2",
     ]);
     assert_eq!(out.code, 0, "{}", out.stderr);
+    // The scaling runs wherever there are two cores; the targets' rows are there either way.
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if cores > 1 {
+        for row in [
+            "| 1 thread |",
+            &format!("| {cores} one-thread runs at once |"),
+            "the machine's own efficiency",
+            "Sweep scaling, ",
+        ] {
+            assert!(out.stdout.contains(row), "no {row:?} in\n{}", out.stdout);
+        }
+    }
+    for row in [
+        "| sweep, parallel efficiency",
+        "| sweep, per-sample setup / sample |",
+    ] {
+        assert!(out.stdout.contains(row), "no {row:?} in\n{}", out.stdout);
+    }
     for row in [
         "| FMI calls / step | per FMI call |",
         "| two Decay FMUs, a.x -> b.u (master overhead) | pamsim |",
@@ -206,5 +228,71 @@ fn the_least_ratio_adds_the_calls_at_the_cost_of_a_trivial_one() {
     assert_eq!(
         bench::floor_over_direct(Duration::from_nanos(320), 0, Duration::from_nanos(15)),
         1.0
+    );
+}
+
+/// Efficiency is t(1) / (n t(n)): 10 s on one thread and 5.5 s on two is 10 / 11.
+#[test]
+fn efficiency_is_one_thread_over_the_threads_time() {
+    let e = bench::scaling::efficiency(Duration::from_secs(10), Duration::from_millis(5_500), 2);
+    assert!((e - 10.0 / 11.0).abs() < 1e-12, "{e}");
+    assert_eq!(
+        bench::scaling::efficiency(Duration::from_secs(3), Duration::from_secs(3), 1),
+        1.0
+    );
+}
+
+/// The scaling rounds of the project's sweep file, 2 samples of 1 s loops: every run (1 thread,
+/// two threads, two one-thread copies at once, checked by the round against the first 1-thread
+/// run bit for bit) completes, each counted round keeps one time of each kind, and a loop of one
+/// step costs less than a loop of 10 000.
+#[test]
+fn the_sweep_scaling_runs_agree_and_are_timed() {
+    // The file's FMUs are the packed ones of the workspace.
+    fmu_dir();
+    let options = bench::SweepOptions {
+        file: workspace().join("examples/sweep.toml"),
+        samples: 2,
+        threads: 2,
+        stop: Some(QUICK_STOP),
+    };
+    let mut runner = bench::scaling::Runner::new(&options).expect("the sweep file loads");
+    runner.round(false).expect("the warm-up round agrees");
+    runner.round(true).expect("the counted round agrees");
+    let sc = runner.finish();
+    assert_eq!((sc.samples, sc.loops, sc.threads), (2, 6, 2));
+    assert_eq!(sc.model_time, QUICK_STOP);
+    for t in [&sc.one, &sc.many, &sc.copies, &sc.setup] {
+        assert_eq!(t.runs.len(), 1);
+    }
+    assert!(sc.setup.median() < sc.one.median(), "{sc:?}");
+}
+
+/// A sweep file that does not parse stops the benchmark with its error (on a machine of two
+/// cores or more, where the scaling runs), and the error says how to skip the scaling.
+#[test]
+fn a_bad_sweep_file_is_a_clear_error() {
+    if std::thread::available_parallelism().map_or(1, |n| n.get()) < 2 {
+        // One core: the scaling, and so the file, is skipped before it is read.
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "samples = \"many\"\n").unwrap();
+    let fmus = fmu_dir().to_str().expect("a UTF-8 path").to_owned();
+    let out = pamsim(&[
+        "bench",
+        "--quick",
+        "--no-fmpy",
+        "--fmu-dir",
+        &fmus,
+        "--sweep",
+        bad.to_str().expect("a UTF-8 path"),
+    ]);
+    assert_ne!(out.code, 0, "{}", out.stdout);
+    assert!(
+        out.stderr.contains("bad.toml") && out.stderr.contains("--no-sweep"),
+        "{}",
+        out.stderr
     );
 }
