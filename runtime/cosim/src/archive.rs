@@ -7,6 +7,12 @@
 //! than [`MAX_RATIO`] times its compressed size. While writing, an entry that inflates past the
 //! size it declared is cut at that size plus one byte and refused, so an archive that lies about
 //! its sizes writes at most [`MAX_TOTAL_SIZE`] + [`MAX_ENTRIES`] bytes before it is refused.
+//!
+//! The loader extracts an FMU with [`extract_platforms`]: every entry is checked as above, but
+//! of the files under `binaries/` only those of the host's platform folders are written (the
+//! other platforms' folders are made, empty, so the FMU's platforms can still be listed). An FMU
+//! built for several platforms then costs one binary to extract, not all of them; the entries
+//! not written are never inflated, so they cannot write past their declared sizes either.
 
 use std::io::{Read, Write};
 use std::path::{Component, Path, PathBuf};
@@ -39,24 +45,54 @@ struct Planned {
     target: PathBuf,
     folder: bool,
     size: u64,
+    /// A binary of another platform: only its folder is made.
+    skipped: bool,
 }
 
 /// Extracts the zip archive at `path` into `dest` after checking every entry (see the module).
 pub fn extract(path: &Path, dest: &Path) -> Result<(), FmuProblem> {
+    extract_filtered(path, dest, None)
+}
+
+/// Like [`extract`], but of the files under `binaries/<folder>/` writes only those whose
+/// `<folder>` is one of `platforms` (the other folders are made, empty).
+pub fn extract_platforms(path: &Path, dest: &Path, platforms: &[&str]) -> Result<(), FmuProblem> {
+    extract_filtered(path, dest, Some(platforms))
+}
+
+fn extract_filtered(
+    path: &Path,
+    dest: &Path,
+    platforms: Option<&[&str]>,
+) -> Result<(), FmuProblem> {
     let file = std::fs::File::open(path).map_err(|e| FmuProblem::Io(e.to_string()))?;
     let mut archive =
         zip::ZipArchive::new(file).map_err(|e| FmuProblem::NotZip(one_line(&e.to_string())))?;
-    let plan = plan(&mut archive, dest)?;
+    let plan = plan(&mut archive, dest, platforms)?;
     for entry in &plan {
         write_entry(&mut archive, entry)?;
     }
     Ok(())
 }
 
-/// Checks every entry of `archive` and says where each goes; writes nothing.
+/// Whether the file at `relative` is a binary of a platform folder not in `platforms`:
+/// `binaries/<folder>/...` with `<folder>` not listed.
+fn other_platform(relative: &Path, platforms: &[&str]) -> bool {
+    let mut parts = relative.components();
+    match (parts.next(), parts.next(), parts.next()) {
+        (Some(Component::Normal(top)), Some(Component::Normal(folder)), Some(_)) => {
+            top == "binaries" && !platforms.iter().any(|p| folder == *p)
+        }
+        _ => false,
+    }
+}
+
+/// Checks every entry of `archive` and says where each goes, and whether it is written
+/// (`platforms`: see [`extract_platforms`]); writes nothing.
 fn plan<R: Read + std::io::Seek>(
     archive: &mut zip::ZipArchive<R>,
     dest: &Path,
+    platforms: Option<&[&str]>,
 ) -> Result<Vec<Planned>, FmuProblem> {
     if archive.len() > MAX_ENTRIES {
         return Err(refused(format!(
@@ -102,12 +138,14 @@ fn plan<R: Read + std::io::Seek>(
             )));
         }
         let folder = entry.is_dir();
+        let skipped = !folder && platforms.is_some_and(|p| other_platform(&relative, p));
         plan.push(Planned {
             index,
             name,
             target: dest.join(relative),
             folder,
             size,
+            skipped,
         });
     }
     Ok(plan)
@@ -126,6 +164,9 @@ fn write_entry<R: Read + std::io::Seek>(
     }
     if let Some(parent) = entry.target.parent() {
         std::fs::create_dir_all(parent).map_err(io)?;
+    }
+    if entry.skipped {
+        return Ok(());
     }
     let mut file = archive
         .by_index(entry.index)

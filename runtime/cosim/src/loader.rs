@@ -3,7 +3,8 @@
 //! [`crate::loader3`]); the version comes from the model description's `fmiVersion`.
 //!
 //! Each [`Fmu`] is extracted to its own temporary folder, every entry checked first
-//! ([`crate::archive`]: names, file types, sizes), and its library is opened once with
+//! ([`crate::archive`]: names, file types, sizes; of the binaries, only the host platform's are
+//! written), and its library is opened once with
 //! `dlopen(RTLD_LAZY | RTLD_LOCAL)` (libloading's default, never `RTLD_GLOBAL`), so the
 //! `fmi2*`/`fmi3*` symbols of different FMUs never shadow each other. No library is opened before the
 //! whole archive is extracted and the library's ELF headers are checked (on Linux), so none of
@@ -767,7 +768,12 @@ fn unpack(path: &Path) -> Result<tempfile::TempDir, FmuProblem> {
     if meta.is_dir() {
         crate::archive::copy_folder(path, dir.path())?;
     } else {
-        crate::archive::extract(path, dir.path())?;
+        // Only the host's binaries are written: the others are checked, never inflated.
+        let host: Vec<&str> = [platform_folder(), platform_folder3()]
+            .into_iter()
+            .flatten()
+            .collect();
+        crate::archive::extract_platforms(path, dir.path(), &host)?;
     }
     Ok(dir)
 }

@@ -11,7 +11,9 @@ use std::io::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-use fmi_cosim::archive::{MAX_ENTRIES, MAX_RATIO, MAX_TOTAL_SIZE, RATIO_EXEMPT_SIZE, extract};
+use fmi_cosim::archive::{
+    MAX_ENTRIES, MAX_RATIO, MAX_TOTAL_SIZE, RATIO_EXEMPT_SIZE, extract, extract_platforms,
+};
 use fmi_cosim::loader::Fmu;
 use fmi_cosim::logging::{FmuLogger, take_last_message};
 use fmi_cosim::master::{System, load_fmus};
@@ -447,6 +449,72 @@ fn a_good_archive_still_extracts_every_file() {
         contents(dest.path()),
         ((so.len() + DECAY_XML.len()) as u64, 4)
     );
+}
+
+/// An FMU for several platforms is checked whole, but of its binaries only the host's are
+/// written: the other platforms' folders are there, empty, and the loaded FMU still lists every
+/// platform. A bomb among the other platforms' binaries is refused before a byte is written.
+#[test]
+fn only_the_host_platforms_binaries_are_extracted() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("Decay.fmu");
+    let so = decay_so();
+    let others = ["win64", "x86_64-windows"];
+    let mut entries = vec![
+        (
+            "modelDescription.xml".to_owned(),
+            DECAY_XML.as_bytes().to_vec(),
+        ),
+        ("binaries/linux64/Decay.so".to_owned(), so.clone()),
+        ("resources/data.txt".to_owned(), b"kept".to_vec()),
+    ];
+    entries.extend(
+        others
+            .iter()
+            .map(|p| (format!("binaries/{p}/Decay.dll"), vec![7u8; 4096])),
+    );
+    let named: Vec<(&str, Vec<u8>)> = entries
+        .iter()
+        .map(|(n, b)| (n.as_str(), b.clone()))
+        .collect();
+    zip_with(&path, &named);
+    let dest = tempfile::tempdir().unwrap();
+    extract_platforms(&path, dest.path(), &["linux64", "x86_64-linux"]).unwrap();
+    assert_eq!(
+        std::fs::read(dest.path().join("binaries/linux64/Decay.so")).unwrap(),
+        so
+    );
+    assert_eq!(
+        std::fs::read(dest.path().join("resources/data.txt")).unwrap(),
+        b"kept"
+    );
+    for p in others {
+        let folder = dest.path().join("binaries").join(p);
+        assert!(folder.is_dir(), "binaries/{p} is made");
+        assert_eq!(contents(&folder), (0, 0), "binaries/{p} is empty");
+    }
+    let fmu = Fmu::load(&path).expect("the host's binary loads");
+    assert_eq!(fmu.platforms(), ["linux64", "win64", "x86_64-windows"]);
+
+    let bomb = dir.path().join("bomb.fmu");
+    zip_with(
+        &bomb,
+        &[
+            ("modelDescription.xml", DECAY_XML.into()),
+            ("binaries/linux64/Decay.so", so),
+            ("binaries/win64/Decay.dll", vec![0u8; 64 << 20]),
+        ],
+    );
+    let dest = tempfile::tempdir().unwrap();
+    let refused =
+        extract_platforms(&bomb, dest.path(), &["linux64"]).expect_err("a bomb is refused");
+    assert!(
+        refused
+            .to_string()
+            .contains(&format!("more than {MAX_RATIO} times")),
+        "{refused}"
+    );
+    assert_eq!(contents(dest.path()), (0, 0), "nothing written");
 }
 
 #[test]
