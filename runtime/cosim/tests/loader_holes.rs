@@ -24,6 +24,17 @@ use common::{
     DECAY_XML, DECAY3_XML, decay_library, decay_library_with, decay3_library_with, write_zip,
 };
 
+/// `refused` names the inflation ratio, and nothing was written into `dest`.
+fn assert_refused_as_a_bomb(refused: &impl std::fmt::Display, dest: &Path) {
+    assert!(
+        refused
+            .to_string()
+            .contains(&format!("more than {MAX_RATIO} times")),
+        "{refused}"
+    );
+    assert_eq!(contents(dest), (0, 0), "nothing written");
+}
+
 /// Bytes and entries under `dir`.
 fn contents(dir: &Path) -> (u64, usize) {
     let mut total = (0, 0);
@@ -104,13 +115,7 @@ fn a_zip_bomb_is_refused_before_a_byte_is_written() {
     let began = Instant::now();
     let refused = extract(&bomb, dest.path()).expect_err("a bomb is refused");
     let took = began.elapsed();
-    assert!(
-        refused
-            .to_string()
-            .contains(&format!("more than {MAX_RATIO} times")),
-        "{refused}"
-    );
-    assert_eq!(contents(dest.path()), (0, 0), "nothing written");
+    assert_refused_as_a_bomb(&refused, dest.path());
     eprintln!(
         "64 MiB bomb of {} bytes refused in {took:?}",
         std::fs::metadata(&bomb).unwrap().len()
@@ -460,24 +465,14 @@ fn only_the_host_platforms_binaries_are_extracted() {
     let path = dir.path().join("Decay.fmu");
     let so = decay_so();
     let others = ["win64", "x86_64-windows"];
+    let dlls = others.map(|p| format!("binaries/{p}/Decay.dll"));
     let mut entries = vec![
-        (
-            "modelDescription.xml".to_owned(),
-            DECAY_XML.as_bytes().to_vec(),
-        ),
-        ("binaries/linux64/Decay.so".to_owned(), so.clone()),
-        ("resources/data.txt".to_owned(), b"kept".to_vec()),
+        ("modelDescription.xml", DECAY_XML.as_bytes().to_vec()),
+        ("binaries/linux64/Decay.so", so.clone()),
+        ("resources/data.txt", b"kept".to_vec()),
     ];
-    entries.extend(
-        others
-            .iter()
-            .map(|p| (format!("binaries/{p}/Decay.dll"), vec![7u8; 4096])),
-    );
-    let named: Vec<(&str, Vec<u8>)> = entries
-        .iter()
-        .map(|(n, b)| (n.as_str(), b.clone()))
-        .collect();
-    zip_with(&path, &named);
+    entries.extend(dlls.iter().map(|name| (name.as_str(), vec![7u8; 4096])));
+    zip_with(&path, &entries);
     let dest = tempfile::tempdir().unwrap();
     extract_platforms(&path, dest.path(), &["linux64", "x86_64-linux"]).unwrap();
     assert_eq!(
@@ -508,13 +503,7 @@ fn only_the_host_platforms_binaries_are_extracted() {
     let dest = tempfile::tempdir().unwrap();
     let refused =
         extract_platforms(&bomb, dest.path(), &["linux64"]).expect_err("a bomb is refused");
-    assert!(
-        refused
-            .to_string()
-            .contains(&format!("more than {MAX_RATIO} times")),
-        "{refused}"
-    );
-    assert_eq!(contents(dest.path()), (0, 0), "nothing written");
+    assert_refused_as_a_bomb(&refused, dest.path());
 }
 
 #[test]

@@ -21,7 +21,7 @@ use std::time::{Duration, Instant};
 
 use fmi_cosim::loader::Fmu;
 
-use super::{BenchError, Timing};
+use super::{BenchError, Timing, ratio};
 use crate::sweep::{Outcome, Plan, Row, Sweep};
 
 /// Least parallel efficiency of a sweep from 1 to `n` threads.
@@ -67,7 +67,7 @@ pub struct Scaling {
 
 /// t(1 thread) / (`threads` t(`threads` threads)).
 pub fn efficiency(one: Duration, many: Duration, threads: usize) -> f64 {
-    one.as_secs_f64() / (threads as f64 * many.as_secs_f64())
+    ratio(one, many) / threads as f64
 }
 
 impl Scaling {
@@ -78,12 +78,12 @@ impl Scaling {
 
     /// What the machine gives `threads` independent one-thread runs: t(1) / t(copies).
     pub fn machine_efficiency(&self) -> f64 {
-        efficiency(self.one.median(), self.copies.median(), 1)
+        ratio(self.one.median(), self.copies.median())
     }
 
     /// The one-step runs' share of the one-thread run's time.
     pub fn setup_share(&self) -> f64 {
-        efficiency(self.setup.median(), self.one.median(), 1)
+        ratio(self.setup.median(), self.one.median())
     }
 }
 
