@@ -14,7 +14,7 @@
 //! built for several platforms then costs one binary to extract, not all of them; the entries
 //! not written are never inflated, so they cannot write past their declared sizes either.
 
-use std::io::{Read, Write};
+use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::{Component, Path, PathBuf};
 
 use crate::error::FmuProblem;
@@ -32,6 +32,10 @@ pub const MAX_RATIO: u64 = 200;
 /// Entries up to this size are not held to [`MAX_RATIO`]: a small file of blanks compresses
 /// far, and cannot make a bomb within [`MAX_ENTRIES`] and [`MAX_TOTAL_SIZE`].
 pub const RATIO_EXEMPT_SIZE: u64 = 1 << 20;
+
+/// The buffer an archive is read through and an entry written through. With the default 8 KiB
+/// of `std::io::copy`, extracting NdotsController (1.9 MB) took about 450 reads and 400 writes.
+const IO_BUFFER: usize = 256 * 1024;
 
 /// Unix file type bits of a mode, and the two types an FMU may hold.
 const S_IFMT: u32 = 0o170_000;
@@ -66,8 +70,8 @@ fn extract_filtered(
     platforms: Option<&[&str]>,
 ) -> Result<(), FmuProblem> {
     let file = std::fs::File::open(path).map_err(|e| FmuProblem::Io(e.to_string()))?;
-    let mut archive =
-        zip::ZipArchive::new(file).map_err(|e| FmuProblem::NotZip(one_line(&e.to_string())))?;
+    let mut archive = zip::ZipArchive::new(BufReader::with_capacity(IO_BUFFER, file))
+        .map_err(|e| FmuProblem::NotZip(one_line(&e.to_string())))?;
     let plan = plan(&mut archive, dest, platforms)?;
     for entry in &plan {
         write_entry(&mut archive, entry)?;
@@ -172,11 +176,15 @@ fn write_entry<R: Read + std::io::Seek>(
         .by_index(entry.index)
         .map_err(|e| FmuProblem::NotZip(one_line(&e.to_string())))?;
     // `create_new`: a second entry of the same name is refused, and nothing is followed.
-    let mut out = std::fs::OpenOptions::new()
+    let out = std::fs::OpenOptions::new()
         .write(true)
         .create_new(true)
         .open(&entry.target)
         .map_err(io)?;
+    // Copied through a large buffer: a binary of a few MB in a few dozen reads and writes.
+    let buffer =
+        usize::try_from(entry.size.saturating_add(1)).map_or(IO_BUFFER, |n| n.min(IO_BUFFER));
+    let mut out = BufWriter::with_capacity(buffer, out);
     let copied = std::io::copy(
         &mut (&mut file).take(entry.size.saturating_add(1)),
         &mut out,

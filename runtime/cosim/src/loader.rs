@@ -16,6 +16,7 @@
 //! `binaries/<platform tuple>/` (`x86_64-linux`), FMI 2.0 ones under `binaries/linux64/`.
 
 use std::collections::HashMap;
+use std::io::Read;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
@@ -877,8 +878,8 @@ fn open_library<B>(
             available,
         });
     }
-    let bytes = std::fs::read(&lib).map_err(|e| FmuProblem::Io(e.to_string()))?;
-    if let Some(reason) = elf_problem(&bytes) {
+    let (head, len) = elf_head(&lib).map_err(|e| FmuProblem::Io(e.to_string()))?;
+    if let Some(reason) = elf_problem(&head, len) {
         return Err(FmuProblem::Load {
             platform: platform.to_owned(),
             file,
@@ -1052,20 +1053,48 @@ const ELF_MACHINE: Option<u64> = match std::env::consts::ARCH.as_bytes() {
     _ => None,
 };
 
-/// What is wrong with the headers of the library `bytes`, checked before `dlopen` runs any of
-/// its code: on Linux it must be a 64-bit little-endian ELF shared object (`ET_DYN`) for this
-/// machine whose program headers and loadable segments lie inside the file. The dynamic loader
-/// maps a segment past the end and dies of SIGBUS when it touches the missing pages. Other
-/// systems leave the file to their loader.
-fn elf_problem(bytes: &[u8]) -> Option<String> {
+/// The little-endian unsigned field of `n` bytes at `at` of `bytes`, if it lies inside.
+fn le_field(bytes: &[u8], at: u64, n: u64) -> Option<u64> {
+    let start = usize::try_from(at).ok()?;
+    let field = bytes.get(start..start.checked_add(usize::try_from(n).ok()?)?)?;
+    Some(field.iter().rev().fold(0, |v, &b| (v << 8) | u64::from(b)))
+}
+
+/// Size of a 64-bit ELF header.
+const ELF_HEADER_LEN: u64 = 64;
+
+/// The start of the library at `lib` that [`elf_problem`] reads, its header and its program
+/// headers (where they lie inside the file), and the file's length. Only that much is read: a
+/// library's program headers follow its header, so a 1.9 MB binary costs a few hundred bytes,
+/// not a read of the whole file before `dlopen` maps it.
+fn elf_head(lib: &Path) -> std::io::Result<(Vec<u8>, u64)> {
+    let mut file = std::fs::File::open(lib)?;
+    let len = file.metadata()?.len();
+    let mut head = Vec::new();
+    (&mut file).take(ELF_HEADER_LEN).read_to_end(&mut head)?;
+    let field = |at, n| le_field(&head, at, n);
+    if let (Some(phoff), Some(phentsize), Some(phnum)) =
+        (field(0x20, 8), field(0x36, 2), field(0x38, 2))
+    {
+        let end = phoff.saturating_add(phentsize * phnum).min(len);
+        (&mut file)
+            .take(end.saturating_sub(ELF_HEADER_LEN))
+            .read_to_end(&mut head)?;
+    }
+    Ok((head, len))
+}
+
+/// What is wrong with the headers of a library (`bytes`, the start of the file as [`elf_head`]
+/// reads it, of a file of `len` bytes), checked before `dlopen` runs any of its code: on Linux
+/// it must be a 64-bit little-endian ELF shared object (`ET_DYN`) for this machine whose
+/// program headers and loadable segments lie inside the file. The dynamic loader maps a segment
+/// past the end and dies of SIGBUS when it touches the missing pages. Other systems leave the
+/// file to their loader.
+fn elf_problem(bytes: &[u8], len: u64) -> Option<String> {
     if !cfg!(target_os = "linux") {
         return None;
     }
-    let word = |at: u64, len: u64| -> Option<u64> {
-        let start = usize::try_from(at).ok()?;
-        let field = bytes.get(start..start.checked_add(usize::try_from(len).ok()?)?)?;
-        Some(field.iter().rev().fold(0, |v, &b| (v << 8) | u64::from(b)))
-    };
+    let word = |at, n| le_field(bytes, at, n);
     if !bytes.starts_with(b"\x7fELF") {
         return Some("not an ELF file".into());
     }
@@ -1093,7 +1122,7 @@ fn elf_problem(bytes: &[u8]) -> Option<String> {
             word(at.saturating_add(8), 8),
             word(at.saturating_add(0x20), 8),
         ) {
-            (Some(1), Some(offset), Some(size)) => offset.saturating_add(size) > bytes.len() as u64,
+            (Some(1), Some(offset), Some(size)) => offset.saturating_add(size) > len,
             (Some(_), Some(_), Some(_)) => false,
             _ => true,
         }
