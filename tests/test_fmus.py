@@ -15,7 +15,7 @@ from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from conftest import MODEL_EXCHANGE, REPO, fmu_file, packed_fmus, workspace_fmus
+from conftest import FMU3_DIR, MODEL_EXCHANGE, REPO, fmu_file, packed_fmus, workspace_fmus
 from plant_reference import PlantParams
 
 #: The workspace's FMU crates and whatever else the packager wrote.
@@ -119,6 +119,32 @@ def test_binaries_are_those_asked_for_each_built_for_its_platform(identifier):
     for name, data in binaries.items():
         assert binary_platform(data) == name.split("/")[1], name
     assert sorted(fmpy.supported_platforms(str(path))) == sorted(folders)
+
+
+#: The ZIP rules of FMI's "FMU Distribution" (2.0 and 3.0 alike): compression method 0 (store) or
+#: 8 (deflate), general purpose bit 3 (sizes after the data) only on deflated entries, "version
+#: needed to extract" at most 2.0, no encryption (bit 0).
+ZIP_STORED, ZIP_DEFLATED, DATA_DESCRIPTOR, ENCRYPTED, MAX_VERSION_NEEDED = 0, 8, 1 << 3, 1 << 0, 20
+
+
+@pytest.mark.parametrize("fmi", ["2.0", "3.0"])
+@pytest.mark.parametrize("identifier", IDENTIFIERS)
+def test_the_archive_keeps_to_the_fmi_zip_rules_with_its_binaries_stored(identifier, fmi):
+    """Every entry follows the standard's ZIP rules; the binaries are stored, so that a master
+    unpacking the FMU copies them rather than inflates them, and the text is deflated."""
+    path = fmu_file(identifier) if fmi == "2.0" else FMU3_DIR / f"{identifier}.fmu"
+    if not path.is_file():
+        pytest.skip(f"{path} is not packed")
+    with zipfile.ZipFile(path) as archive:
+        entries = archive.infolist()
+    assert entries
+    for e in entries:
+        assert e.compress_type in (ZIP_STORED, ZIP_DEFLATED), e.filename
+        assert e.compress_type == ZIP_DEFLATED or not e.flag_bits & DATA_DESCRIPTOR, e.filename
+        assert e.extract_version <= MAX_VERSION_NEEDED, e.filename
+        assert not e.flag_bits & ENCRYPTED, e.filename
+        binary = e.filename.startswith("binaries/")
+        assert e.compress_type == (ZIP_STORED if binary else ZIP_DEFLATED), e.filename
 
 
 @pytest.mark.parametrize("identifier", IDENTIFIERS)

@@ -294,14 +294,30 @@ fn pack(
     let partial = out_dir.join(format!(".{id}.fmu.partial"));
     {
         let mut zip = zip::ZipWriter::new(fs::File::create(&partial)?);
-        let deflated = zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Deflated);
-        let entries = [("modelDescription.xml".to_owned(), xml.as_bytes())]
+        // The binaries are stored, the text deflated (the two methods FMI allows). Every master
+        // unpacks the binary at every load, and a binary only halves when deflated: inflating
+        // the built-in scenario's three binaries took 6 ms of the 16 ms of a 0.6 s `pamsim run`,
+        // and storing NdotsController's costs 1 MB of archive. The XML and HTML shrink 5-7 times
+        // and take no time to inflate.
+        let method = |m| zip::write::SimpleFileOptions::default().compression_method(m);
+        let (deflated, stored) = (
+            method(zip::CompressionMethod::Deflated),
+            method(zip::CompressionMethod::Stored),
+        );
+        let entries = [("modelDescription.xml".to_owned(), xml.as_bytes(), deflated)]
             .into_iter()
-            .chain(binaries.iter().map(|(name, bytes)| (name.clone(), *bytes)))
-            .chain([("documentation/index.html".to_owned(), html.as_bytes())]);
-        for (name, bytes) in entries {
-            zip.start_file(name, deflated)?;
+            .chain(
+                binaries
+                    .iter()
+                    .map(|(name, bytes)| (name.clone(), *bytes, stored)),
+            )
+            .chain([(
+                "documentation/index.html".to_owned(),
+                html.as_bytes(),
+                deflated,
+            )]);
+        for (name, bytes, options) in entries {
+            zip.start_file(name, options)?;
             zip.write_all(bytes)?;
         }
         zip.finish()?.sync_all()?;
