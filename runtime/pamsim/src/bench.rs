@@ -1042,6 +1042,7 @@ struct Recordings<'a, 'f> {
 impl Recordings<'_, '_> {
     /// The every-step CSV run and the run recording nothing.
     fn time_csv(&self) -> Result<(Duration, Duration), BenchError> {
+        fresh(self.csv_path);
         let began = Instant::now();
         let mut recorder = CsvRecorder::create(self.csv_path)?;
         let outcome = self.every.run(&mut recorder);
@@ -1056,6 +1057,7 @@ impl Recordings<'_, '_> {
     /// `pamsim run --fmu-dir DIR --stop STOP --out FILE` as a process, from its start to its exit.
     fn time_process(&self) -> Result<Duration, String> {
         let exe = self.pamsim.ok_or("no pamsim executable given")?;
+        fresh(self.csv_path);
         let began = Instant::now();
         let out = std::process::Command::new(exe)
             .arg("run")
@@ -1080,6 +1082,13 @@ impl Recordings<'_, '_> {
     }
 }
 
+/// Removes the file a timed run is about to write, so that the run writes a new file: replacing
+/// one makes the file system free the old one's blocks, which is not the writing being timed
+/// (replacing the 30 MB of the every-step CSV added about 8 ms to the 55 ms `pamsim run`).
+fn fresh(path: &Path) {
+    let _ = std::fs::remove_file(path);
+}
+
 /// One round of the other measurements: the built-in scenario recorded to CSV, the plant alone
 /// on the recorded `commands`, the LMI synthesis.
 fn time_others(
@@ -1090,6 +1099,7 @@ fn time_others(
     let params = PlantParams::default();
     let fuzzy = FuzzyDesign::paper(Reference::default());
     let design_error = |controller| move |source| BenchError::Design { controller, source };
+    fresh(csv_path);
     let began = Instant::now();
     let mut recorder = CsvRecorder::create(csv_path)?;
     let outcome = csv_system.run(&mut recorder);
