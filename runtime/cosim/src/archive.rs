@@ -2,7 +2,8 @@
 //!
 //! Every entry is checked before the first byte is written: its name must stay inside the
 //! extraction folder (no absolute path or drive letter, no `..`, no NUL), it must be a regular
-//! file or a folder (no symbolic link, device, FIFO or socket), and the archive must hold at
+//! file or a folder (no symbolic link, device, FIFO or socket), stored or deflated and not
+//! encrypted (the only ZIP methods FMI allows), and the archive must hold at
 //! most [`MAX_ENTRIES`] entries declaring at most [`MAX_TOTAL_SIZE`] bytes in all, none larger
 //! than [`MAX_RATIO`] times its compressed size. While writing, an entry that inflates past the
 //! size it declared is cut at that size plus one byte and refused, so an archive that lies about
@@ -115,6 +116,27 @@ fn plan<R: Read + std::io::Seek>(
         if entry.is_symlink() || (kind != 0 && kind != S_IFREG && kind != S_IFDIR) {
             return Err(refused(format!(
                 "entry \"{}\" is not a regular file or folder",
+                escaped(&name)
+            )));
+        }
+        // FMI's "FMU Distribution": method 0 (store) or 8 (deflate), no encryption. The zip
+        // crate reads more methods (the `fmi` crate turns them on), and PPMd, say, takes as
+        // much memory as an entry's header asks for, up to 256 MB, before a byte is read.
+        let method = entry.compression();
+        if !matches!(
+            method,
+            zip::CompressionMethod::Stored | zip::CompressionMethod::Deflated
+        ) {
+            return Err(refused(format!(
+                "entry \"{}\" is compressed with method {} ({method}): FMI allows only 0 \
+                 (store) and 8 (deflate)",
+                escaped(&name),
+                method.to_u16()
+            )));
+        }
+        if entry.encrypted() {
+            return Err(refused(format!(
+                "entry \"{}\" is encrypted, which FMI does not allow",
                 escaped(&name)
             )));
         }

@@ -433,6 +433,60 @@ fn an_fmu_logging_with_fmi2pending_or_an_unknown_status_does_not_abort_the_host(
 }
 
 #[test]
+fn compression_methods_fmi_does_not_allow_and_encryption_are_refused_before_a_byte_is_written() {
+    // FMI's "FMU Distribution" allows methods 0 (store) and 8 (deflate) only, and no encryption.
+    // The zip crate reads these others; PPMd (98) takes up to 256 MB of memory per entry, as
+    // its header says, before a byte is read. The binary's method field is rewritten in its
+    // local header (offset 8) and its central directory record (offset 10); the flags, for
+    // encryption, at offsets 6 and 8.
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.fmu");
+    write_zip(
+        &good,
+        &[
+            ("modelDescription.xml", DECAY_XML.as_bytes()),
+            ("binaries/linux64/Decay.so", &decay_so()),
+        ],
+    );
+    let bytes = std::fs::read(&good).unwrap();
+    let patched = |name: &str, at: (usize, usize), value: u16| {
+        let mut b = bytes.clone();
+        let (local, central) = (records(&b, b"PK\x03\x04")[1], records(&b, b"PK\x01\x02")[1]);
+        b[local + at.0..local + at.0 + 2].copy_from_slice(&value.to_le_bytes());
+        b[central + at.1..central + at.1 + 2].copy_from_slice(&value.to_le_bytes());
+        let path = dir.path().join(name);
+        std::fs::write(&path, b).unwrap();
+        path
+    };
+    for method in [9u16, 12, 14, 93, 98] {
+        let path = patched(&format!("method{method}.fmu"), (8, 10), method);
+        let message = refusal(&path);
+        assert!(
+            message.contains(&format!("Decay.so\" is compressed with method {method} "))
+                && message.contains("FMI allows only 0 (store) and 8 (deflate)"),
+            "{message}"
+        );
+        let dest = tempfile::tempdir().unwrap();
+        extract(&path, dest.path()).expect_err("refused");
+        assert_eq!(
+            contents(dest.path()),
+            (0, 0),
+            "method {method}: nothing written"
+        );
+    }
+    let flags = u16::from_le_bytes([bytes[records(&bytes, b"PK\x01\x02")[1] + 8], 0]);
+    let path = patched("encrypted.fmu", (6, 8), flags | 1);
+    let message = refusal(&path);
+    assert!(
+        message.contains("Decay.so\" is encrypted, which FMI does not allow"),
+        "{message}"
+    );
+    let dest = tempfile::tempdir().unwrap();
+    extract(&path, dest.path()).expect_err("refused");
+    assert_eq!(contents(dest.path()), (0, 0), "encrypted: nothing written");
+}
+
+#[test]
 fn a_good_archive_still_extracts_every_file() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("Decay.fmu");
