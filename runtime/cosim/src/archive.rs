@@ -128,10 +128,9 @@ fn plan<R: Read + std::io::Seek>(
             zip::CompressionMethod::Stored | zip::CompressionMethod::Deflated
         ) {
             return Err(refused(format!(
-                "entry \"{}\" is compressed with method {} ({method}): FMI allows only 0 \
-                 (store) and 8 (deflate)",
-                escaped(&name),
-                method.to_u16()
+                "entry \"{}\" is compressed with {method}: FMI allows only methods 0 (store) \
+                 and 8 (deflate)",
+                escaped(&name)
             )));
         }
         if entry.encrypted() {

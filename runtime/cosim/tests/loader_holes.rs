@@ -462,9 +462,9 @@ fn compression_methods_fmi_does_not_allow_and_encryption_are_refused_before_a_by
         let path = patched(&format!("method{method}.fmu"), (8, 10), method);
         let message = refusal(&path);
         assert!(
-            message.contains(&format!("Decay.so\" is compressed with method {method} "))
-                && message.contains("FMI allows only 0 (store) and 8 (deflate)"),
-            "{message}"
+            message.contains("Decay.so\" is compressed with ")
+                && message.contains("FMI allows only methods 0 (store) and 8 (deflate)"),
+            "method {method}: {message}"
         );
         let dest = tempfile::tempdir().unwrap();
         extract(&path, dest.path()).expect_err("refused");
