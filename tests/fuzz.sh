@@ -42,6 +42,15 @@ if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
     cargo install --locked cargo-fuzz
 fi
 
+# The targets unpack archives and FMUs at every input, into TMPDIR. Unless TMPDIR is set, a
+# tmpfs with 1 GiB free (/dev/shm) takes them: on a file system mounted with `discard`, every
+# file removed waits for the disk (the ssp target replayed its corpus in 0.42 s on such a root,
+# 0.28 s on /dev/shm).
+if [ -z "${TMPDIR:-}" ] && [ "$(stat -f -c %T /dev/shm 2>/dev/null)" = tmpfs ] &&
+    [ "$(df -Pk /dev/shm 2>/dev/null | awk 'NR == 2 { print $4 }')" -ge $((1 << 20)) ] 2>/dev/null; then
+    export TMPDIR=/dev/shm
+fi
+
 # No sanitizer: the code under test is safe Rust apart from the FMI boundaries, and the FMU
 # targets check those boundaries' contracts themselves; debug assertions catch overflow.
 FLAGS=(--fuzz-dir "$DIR" --sanitizer none --debug-assertions)
