@@ -69,7 +69,7 @@ impl Harness {
         LIVE.with_borrow_mut(|live| {
             let live = self.ready(live, logging);
             let mut run =
-                Run { h: self, c: live.c, capture: &live.capture, states: Vec::new(), freed: Vec::new(), trusted: true, now: None };
+                Run { h: self, c: live.c, capture: &live.capture, states: Vec::new(), freed: Vec::new(), trusted: true, untrusted: Vec::new(), now: None };
             for _ in 0..MAX_CALLS {
                 if b.is_empty() {
                     break;
@@ -145,6 +145,10 @@ struct Run<'h> {
     /// False once a state from `fmi2DeSerializeFMUstate` of fuzzed bytes was restored: such a
     /// state may hold values the FMU would refuse to be set, so reads need not be finite.
     trusted: bool,
+    /// The states that may hold such values: deserialized ones, and those taken while the
+    /// instance was not trusted. Restoring a state makes the instance as trusted as the state,
+    /// by whichever call it is restored.
+    untrusted: Vec<sys::fmi2FMUstate>,
     /// The instance's fingerprint as it is now, when one was taken after the last call (it was
     /// refused): the next call's "before", taken once instead of twice.
     now: Option<Option<Vec<u8>>>,
@@ -160,6 +164,14 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 }
 
 impl Run<'_> {
+    /// Records whether the state `s` holds only values the FMU accepted.
+    fn mark(&mut self, s: sys::fmi2FMUstate, trusted: bool) {
+        self.untrusted.retain(|p| *p != s);
+        if !trusted {
+            self.untrusted.push(s);
+        }
+    }
+
     /// The serialized state of the instance after its outputs are refreshed (a refresh is not a
     /// change), or `None` where the FMU gives no state (the fatal state).
     fn fingerprint(&self) -> Option<Vec<u8>> {
@@ -355,11 +367,19 @@ impl Run<'_> {
                             (a.free_fmu_state)(c, &mut slot);
                         }
                     }
+                    if status == OK {
+                        let trusted = self.trusted;
+                        self.mark(slot, trusted);
+                    }
                     ("fmi2GetFMUstate", status)
                 }
                 15 => {
                     let s = self.state_ptr(b);
-                    ("fmi2SetFMUstate", (a.set_fmu_state)(c, s))
+                    let status = (a.set_fmu_state)(c, s);
+                    if status == OK {
+                        self.trusted = !self.untrusted.contains(&s);
+                    }
+                    ("fmi2SetFMUstate", status)
                 }
                 16 => {
                     let mut s = self.state_ptr(b);
@@ -368,6 +388,7 @@ impl Run<'_> {
                     if status == OK && !orig.is_null() {
                         assert!(s.is_null(), "fmi2FreeFMUstate left the pointer set");
                         self.states.retain(|p| *p != orig);
+                        self.mark(orig, true);
                         if self.freed.len() < MAX_STATES {
                             self.freed.push(orig);
                         }
@@ -491,6 +512,7 @@ impl Run<'_> {
         }
         if self.states.len() < MAX_STATES {
             self.states.push(slot);
+            self.mark(slot, false);
         } else {
             // SAFETY: `slot` is a state of this instance.
             unsafe { (a.free_fmu_state)(self.c, &mut slot) };

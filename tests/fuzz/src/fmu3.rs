@@ -68,6 +68,7 @@ impl Harness3 {
                 states: Vec::new(),
                 freed: Vec::new(),
                 trusted: true,
+                untrusted: Vec::new(),
                 now: None,
             };
             for _ in 0..MAX_CALLS {
@@ -149,11 +150,21 @@ struct Run3<'h> {
     freed: Vec<sys3::fmi3FMUState>,
     /// False once a state deserialized from fuzzed bytes was restored (see [`crate::fmu`]).
     trusted: bool,
+    /// States that may hold such values (see [`crate::fmu`]).
+    untrusted: Vec<sys3::fmi3FMUState>,
     /// The fingerprint after the last call, when it was refused (see [`crate::fmu`]).
     now: Option<Option<Vec<u8>>>,
 }
 
 impl Run3<'_> {
+    /// Records whether the state `s` holds only values the FMU accepted (see [`crate::fmu`]).
+    fn mark(&mut self, s: sys3::fmi3FMUState, trusted: bool) {
+        self.untrusted.retain(|p| *p != s);
+        if !trusted {
+            self.untrusted.push(s);
+        }
+    }
+
     /// The serialized state of the instance after its outputs are refreshed, or `None` where the
     /// FMU gives no state.
     fn fingerprint(&self) -> Option<Vec<u8>> {
@@ -368,11 +379,19 @@ impl Run3<'_> {
                             (a.free_fmu_state)(c, &mut slot);
                         }
                     }
+                    if status == OK3 {
+                        let trusted = self.trusted;
+                        self.mark(slot, trusted);
+                    }
                     ("fmi3GetFMUState", status)
                 }
                 15 => {
                     let s = self.state_ptr(b);
-                    ("fmi3SetFMUState", (a.set_fmu_state)(c, s))
+                    let status = (a.set_fmu_state)(c, s);
+                    if status == OK3 {
+                        self.trusted = !self.untrusted.contains(&s);
+                    }
+                    ("fmi3SetFMUState", status)
                 }
                 16 => {
                     let mut s = self.state_ptr(b);
@@ -381,6 +400,7 @@ impl Run3<'_> {
                     if status == OK3 && !orig.is_null() {
                         assert!(s.is_null(), "fmi3FreeFMUState left the pointer set");
                         self.states.retain(|p| *p != orig);
+                        self.mark(orig, true);
                         if self.freed.len() < MAX_STATES {
                             self.freed.push(orig);
                         }
@@ -554,6 +574,7 @@ impl Run3<'_> {
         }
         if self.states.len() < MAX_STATES {
             self.states.push(slot);
+            self.mark(slot, false);
         } else {
             // SAFETY: `slot` is a state of this instance.
             unsafe { (a.free_fmu_state)(self.c, &mut slot) };
