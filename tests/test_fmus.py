@@ -121,10 +121,10 @@ def test_binaries_are_those_asked_for_each_built_for_its_platform(identifier):
     assert sorted(fmpy.supported_platforms(str(path))) == sorted(folders)
 
 
-#: The ZIP rules of FMI's "FMU Distribution" (2.0 and 3.0 alike): compression method 0 (store) or
-#: 8 (deflate), general purpose bit 3 (sizes after the data) only on deflated entries, "version
+#: The ZIP rules of FMI's "FMU Distribution" (2.0 and 3.0 alike) beside the methods (0 store,
+#: 8 deflate): general purpose bit 3 (sizes after the data) only on deflated entries, "version
 #: needed to extract" at most 2.0, no encryption (bit 0).
-ZIP_STORED, ZIP_DEFLATED, DATA_DESCRIPTOR, ENCRYPTED, MAX_VERSION_NEEDED = 0, 8, 1 << 3, 1 << 0, 20
+DATA_DESCRIPTOR, ENCRYPTED, MAX_VERSION_NEEDED = 1 << 3, 1 << 0, 20
 
 
 @pytest.mark.parametrize("fmi", ["2.0", "3.0"])
@@ -139,12 +139,11 @@ def test_the_archive_keeps_to_the_fmi_zip_rules_with_its_binaries_stored(identif
         entries = archive.infolist()
     assert entries
     for e in entries:
-        assert e.compress_type in (ZIP_STORED, ZIP_DEFLATED), e.filename
-        assert e.compress_type == ZIP_DEFLATED or not e.flag_bits & DATA_DESCRIPTOR, e.filename
+        binary = e.filename.startswith("binaries/")
+        assert e.compress_type == (zipfile.ZIP_STORED if binary else zipfile.ZIP_DEFLATED), e.filename
+        assert e.compress_type == zipfile.ZIP_DEFLATED or not e.flag_bits & DATA_DESCRIPTOR, e.filename
         assert e.extract_version <= MAX_VERSION_NEEDED, e.filename
         assert not e.flag_bits & ENCRYPTED, e.filename
-        binary = e.filename.startswith("binaries/")
-        assert e.compress_type == (ZIP_STORED if binary else ZIP_DEFLATED), e.filename
 
 
 @pytest.mark.parametrize("identifier", IDENTIFIERS)

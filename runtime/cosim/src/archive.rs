@@ -121,7 +121,7 @@ fn plan<R: Read + std::io::Seek>(
         }
         // FMI's "FMU Distribution": method 0 (store) or 8 (deflate), no encryption. The zip
         // crate reads more methods (the `fmi` crate turns them on), and PPMd, say, takes as
-        // much memory as an entry's header asks for, up to 256 MB, before a byte is read.
+        // much memory as an entry's header asks for, up to 256 MiB, before a byte is read.
         let method = entry.compression();
         if !matches!(
             method,
@@ -202,15 +202,13 @@ fn write_entry<R: Read + std::io::Seek>(
         .create_new(true)
         .open(&entry.target)
         .map_err(io)?;
-    // Copied through a large buffer: a binary of a few MB in a few dozen reads and writes.
-    let buffer =
-        usize::try_from(entry.size.saturating_add(1)).map_or(IO_BUFFER, |n| n.min(IO_BUFFER));
+    // At most the declared size plus one byte, the one that tells a lie; copied through a large
+    // buffer: a binary of a few MB in a few dozen reads and writes.
+    let limit = entry.size.saturating_add(1);
+    let buffer = usize::try_from(limit).map_or(IO_BUFFER, |n| n.min(IO_BUFFER));
     let mut out = BufWriter::with_capacity(buffer, out);
-    let copied = std::io::copy(
-        &mut (&mut file).take(entry.size.saturating_add(1)),
-        &mut out,
-    )
-    .map_err(|e| FmuProblem::NotZip(one_line(&e.to_string())))?;
+    let copied = std::io::copy(&mut (&mut file).take(limit), &mut out)
+        .map_err(|e| FmuProblem::NotZip(one_line(&e.to_string())))?;
     out.flush().map_err(io)?;
     if copied > entry.size {
         return Err(refused(format!(

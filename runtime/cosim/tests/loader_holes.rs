@@ -435,7 +435,7 @@ fn an_fmu_logging_with_fmi2pending_or_an_unknown_status_does_not_abort_the_host(
 #[test]
 fn compression_methods_fmi_does_not_allow_and_encryption_are_refused_before_a_byte_is_written() {
     // FMI's "FMU Distribution" allows methods 0 (store) and 8 (deflate) only, and no encryption.
-    // The zip crate reads these others; PPMd (98) takes up to 256 MB of memory per entry, as
+    // The zip crate reads these others; PPMd (98) takes up to 256 MiB of memory per entry, as
     // its header says, before a byte is read. The binary's method field is rewritten in its
     // local header (offset 8) and its central directory record (offset 10); the flags, for
     // encryption, at offsets 6 and 8.

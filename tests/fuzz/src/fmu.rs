@@ -164,14 +164,6 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 }
 
 impl Run<'_> {
-    /// Records whether the state `s` holds only values the FMU accepted.
-    fn mark(&mut self, s: sys::fmi2FMUstate, trusted: bool) {
-        self.untrusted.retain(|p| *p != s);
-        if !trusted {
-            self.untrusted.push(s);
-        }
-    }
-
     /// The serialized state of the instance after its outputs are refreshed (a refresh is not a
     /// change), or `None` where the FMU gives no state (the fatal state).
     fn fingerprint(&self) -> Option<Vec<u8>> {
@@ -368,8 +360,7 @@ impl Run<'_> {
                         }
                     }
                     if status == OK {
-                        let trusted = self.trusted;
-                        self.mark(slot, trusted);
+                        crate::mark(&mut self.untrusted, slot, self.trusted);
                     }
                     ("fmi2GetFMUstate", status)
                 }
@@ -388,7 +379,7 @@ impl Run<'_> {
                     if status == OK && !orig.is_null() {
                         assert!(s.is_null(), "fmi2FreeFMUstate left the pointer set");
                         self.states.retain(|p| *p != orig);
-                        self.mark(orig, true);
+                        crate::mark(&mut self.untrusted, orig, true);
                         if self.freed.len() < MAX_STATES {
                             self.freed.push(orig);
                         }
@@ -512,7 +503,7 @@ impl Run<'_> {
         }
         if self.states.len() < MAX_STATES {
             self.states.push(slot);
-            self.mark(slot, false);
+            crate::mark(&mut self.untrusted, slot, false);
         } else {
             // SAFETY: `slot` is a state of this instance.
             unsafe { (a.free_fmu_state)(self.c, &mut slot) };

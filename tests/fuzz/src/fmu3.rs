@@ -157,14 +157,6 @@ struct Run3<'h> {
 }
 
 impl Run3<'_> {
-    /// Records whether the state `s` holds only values the FMU accepted (see [`crate::fmu`]).
-    fn mark(&mut self, s: sys3::fmi3FMUState, trusted: bool) {
-        self.untrusted.retain(|p| *p != s);
-        if !trusted {
-            self.untrusted.push(s);
-        }
-    }
-
     /// The serialized state of the instance after its outputs are refreshed, or `None` where the
     /// FMU gives no state.
     fn fingerprint(&self) -> Option<Vec<u8>> {
@@ -380,8 +372,7 @@ impl Run3<'_> {
                         }
                     }
                     if status == OK3 {
-                        let trusted = self.trusted;
-                        self.mark(slot, trusted);
+                        crate::mark(&mut self.untrusted, slot, self.trusted);
                     }
                     ("fmi3GetFMUState", status)
                 }
@@ -400,7 +391,7 @@ impl Run3<'_> {
                     if status == OK3 && !orig.is_null() {
                         assert!(s.is_null(), "fmi3FreeFMUState left the pointer set");
                         self.states.retain(|p| *p != orig);
-                        self.mark(orig, true);
+                        crate::mark(&mut self.untrusted, orig, true);
                         if self.freed.len() < MAX_STATES {
                             self.freed.push(orig);
                         }
@@ -574,7 +565,7 @@ impl Run3<'_> {
         }
         if self.states.len() < MAX_STATES {
             self.states.push(slot);
-            self.mark(slot, false);
+            crate::mark(&mut self.untrusted, slot, false);
         } else {
             // SAFETY: `slot` is a state of this instance.
             unsafe { (a.free_fmu_state)(self.c, &mut slot) };

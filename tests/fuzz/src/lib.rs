@@ -7,6 +7,16 @@ pub mod pamsim_side;
 
 pub use libfuzzer_sys;
 
+/// Records in `untrusted` whether the FMU state `s` may hold values the FMU would refuse to be
+/// set (see [`fmu`]); a null pointer is no state.
+/// (`fmi2FMUstate` and `fmi3FMUState` are both `void *`.)
+pub(crate) fn mark(untrusted: &mut Vec<*mut std::ffi::c_void>, s: *mut std::ffi::c_void, trusted: bool) {
+    untrusted.retain(|p| *p != s);
+    if !trusted && !s.is_null() {
+        untrusted.push(s);
+    }
+}
+
 /// Reads arguments from the fuzzer's bytes; once they run out, every read gives zero.
 pub struct Bytes<'a> {
     data: &'a [u8],
