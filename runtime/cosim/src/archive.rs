@@ -8,6 +8,8 @@
 //! than [`MAX_RATIO`] times its compressed size. While writing, an entry that inflates past the
 //! size it declared is cut at that size plus one byte and refused, so an archive that lies about
 //! its sizes writes at most [`MAX_TOTAL_SIZE`] + [`MAX_ENTRIES`] bytes before it is refused.
+//! The SSP reader holds `.ssp` archives to the same methods and bounds (SSP's packaging states
+//! the same ZIP rules as FMI).
 //!
 //! The loader extracts an FMU with [`extract_platforms`]: every entry is checked as above, but
 //! of the files under `binaries/` only those of the host's platform folders are written (the
@@ -99,13 +101,8 @@ fn plan<R: Read + std::io::Seek>(
     dest: &Path,
     platforms: Option<&[&str]>,
 ) -> Result<Vec<Planned>, FmuProblem> {
-    if archive.len() > MAX_ENTRIES {
-        return Err(refused(format!(
-            "{} entries, more than the {MAX_ENTRIES} allowed",
-            archive.len()
-        )));
-    }
-    let mut total: u64 = 0;
+    entry_count(archive.len()).map_err(refused)?;
+    let mut sizes = Sizes::default();
     let mut plan = Vec::with_capacity(archive.len());
     for index in 0..archive.len() {
         let entry = archive
@@ -119,26 +116,7 @@ fn plan<R: Read + std::io::Seek>(
                 escaped(&name)
             )));
         }
-        // FMI's "FMU Distribution": method 0 (store) or 8 (deflate), no encryption. The zip
-        // crate reads more methods (the `fmi` crate turns them on), and PPMd, say, takes as
-        // much memory as an entry's header asks for, up to 256 MiB, before a byte is read.
-        let method = entry.compression();
-        if !matches!(
-            method,
-            zip::CompressionMethod::Stored | zip::CompressionMethod::Deflated
-        ) {
-            return Err(refused(format!(
-                "entry \"{}\" is compressed with {method}: FMI allows only methods 0 (store) \
-                 and 8 (deflate)",
-                escaped(&name)
-            )));
-        }
-        if entry.encrypted() {
-            return Err(refused(format!(
-                "entry \"{}\" is encrypted, which FMI does not allow",
-                escaped(&name)
-            )));
-        }
+        zip_rules(&entry, "FMI").map_err(refused)?;
         let Some(relative) = entry
             .enclosed_name()
             .filter(|p| relative_name(&name) && inside(p))
@@ -149,19 +127,7 @@ fn plan<R: Read + std::io::Seek>(
             )));
         };
         let size = entry.size();
-        total = total.saturating_add(size);
-        if total > MAX_TOTAL_SIZE {
-            return Err(refused(format!(
-                "more than {MAX_TOTAL_SIZE} bytes once extracted"
-            )));
-        }
-        if size > RATIO_EXEMPT_SIZE && size / entry.compressed_size().max(1) > MAX_RATIO {
-            return Err(refused(format!(
-                "entry \"{}\" inflates {} bytes to {size}, more than {MAX_RATIO} times",
-                escaped(&name),
-                entry.compressed_size()
-            )));
-        }
+        sizes.admit(&entry).map_err(refused)?;
         let folder = entry.is_dir();
         let skipped = !folder && platforms.is_some_and(|p| other_platform(&relative, p));
         plan.push(Planned {
@@ -174,6 +140,73 @@ fn plan<R: Read + std::io::Seek>(
         });
     }
     Ok(plan)
+}
+
+/// Whether an archive of `entries` entries stays within [`MAX_ENTRIES`].
+pub(crate) fn entry_count(entries: usize) -> Result<(), String> {
+    if entries > MAX_ENTRIES {
+        return Err(format!(
+            "{entries} entries, more than the {MAX_ENTRIES} allowed"
+        ));
+    }
+    Ok(())
+}
+
+/// The ZIP rules that FMI's "FMU Distribution" and SSP's packaging share, named by `standard`
+/// in the message: method 0 (store) or 8 (deflate), no encryption. The zip crate reads more
+/// methods (the `fmi` crate turns them on), and PPMd, say, takes as much memory as an entry's
+/// header asks for, up to 256 MiB, before a byte is read.
+pub(crate) fn zip_rules<R: Read>(
+    entry: &zip::read::ZipFile<'_, R>,
+    standard: &str,
+) -> Result<(), String> {
+    let method = entry.compression();
+    if !matches!(
+        method,
+        zip::CompressionMethod::Stored | zip::CompressionMethod::Deflated
+    ) {
+        return Err(format!(
+            "entry \"{}\" is compressed with {method}: {standard} allows only methods 0 (store) \
+             and 8 (deflate)",
+            escaped(entry.name())
+        ));
+    }
+    if entry.encrypted() {
+        return Err(format!(
+            "entry \"{}\" is encrypted, which {standard} does not allow",
+            escaped(entry.name())
+        ));
+    }
+    Ok(())
+}
+
+/// The declared sizes of an archive's entries so far, held to [`MAX_TOTAL_SIZE`] in all and
+/// [`MAX_RATIO`] each.
+#[derive(Debug, Default)]
+pub(crate) struct Sizes {
+    total: u64,
+}
+
+impl Sizes {
+    /// Adds `entry`, or says which bound it breaks.
+    pub(crate) fn admit<R: Read>(
+        &mut self,
+        entry: &zip::read::ZipFile<'_, R>,
+    ) -> Result<(), String> {
+        let size = entry.size();
+        self.total = self.total.saturating_add(size);
+        if self.total > MAX_TOTAL_SIZE {
+            return Err(format!("more than {MAX_TOTAL_SIZE} bytes once extracted"));
+        }
+        if size > RATIO_EXEMPT_SIZE && size / entry.compressed_size().max(1) > MAX_RATIO {
+            return Err(format!(
+                "entry \"{}\" inflates {} bytes to {size}, more than {MAX_RATIO} times",
+                escaped(entry.name()),
+                entry.compressed_size()
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Writes one checked entry, at most its declared size.
@@ -202,22 +235,31 @@ fn write_entry<R: Read + std::io::Seek>(
         .create_new(true)
         .open(&entry.target)
         .map_err(io)?;
-    // At most the declared size plus one byte, the one that tells a lie; copied through a large
-    // buffer: a binary of a few MB in a few dozen reads and writes.
-    let limit = entry.size.saturating_add(1);
+    // Copied through a large buffer: a binary of a few MB in a few dozen reads and writes.
+    let limit = read_limit(entry.size);
     let buffer = usize::try_from(limit).map_or(IO_BUFFER, |n| n.min(IO_BUFFER));
     let mut out = BufWriter::with_capacity(buffer, out);
     let copied = std::io::copy(&mut (&mut file).take(limit), &mut out)
         .map_err(|e| FmuProblem::NotZip(one_line(&e.to_string())))?;
     out.flush().map_err(io)?;
     if copied > entry.size {
-        return Err(refused(format!(
-            "entry \"{}\" inflates past the {} bytes it declares",
-            escaped(file.name()),
-            entry.size
-        )));
+        return Err(refused(past_size(file.name(), entry.size)));
     }
     Ok(())
+}
+
+/// How many bytes of an entry declaring `size` to read: one more, the one that tells its header
+/// lies (see [`past_size`]).
+pub(crate) fn read_limit(size: u64) -> u64 {
+    size.saturating_add(1)
+}
+
+/// Why an entry that gave more than [`read_limit`]`(size) - 1` bytes is refused.
+pub(crate) fn past_size(name: &str, size: u64) -> String {
+    format!(
+        "entry \"{}\" inflates past the {size} bytes it declares",
+        escaped(name)
+    )
 }
 
 /// Whether an entry name is relative and never steps up: no leading `/` or `\\`, no drive

@@ -21,7 +21,8 @@ use fmi_cosim::record::NoRecorder;
 use fmi_cosim::scenario::Scenario;
 
 use common::{
-    DECAY_XML, DECAY3_XML, decay_library, decay_library_with, decay3_library_with, write_zip,
+    DECAY_XML, DECAY3_XML, FLAGS, METHOD, decay_library, decay_library_with, decay3_library_with,
+    declare_size, patch_entry, records, write_zip,
 };
 
 /// `refused` names the inflation ratio, and nothing was written into `dest`.
@@ -63,25 +64,6 @@ fn zip_with(path: &Path, entries: &[(&str, Vec<u8>)]) {
         zip.write_all(data).unwrap();
     }
     zip.finish().unwrap();
-}
-
-/// Offsets of the records with signature `sig` (`PK\x03\x04` local, `PK\x01\x02` central).
-fn records(bytes: &[u8], sig: &[u8; 4]) -> Vec<usize> {
-    bytes
-        .windows(4)
-        .enumerate()
-        .filter(|(_, w)| w == sig)
-        .map(|(i, _)| i)
-        .collect()
-}
-
-/// Writes `value` as the declared uncompressed size of entry `index`, in its local header
-/// (offset 22) and its central directory record (offset 24).
-fn declare_size(bytes: &mut [u8], index: usize, value: u32) {
-    let local = records(bytes, b"PK\x03\x04")[index];
-    let central = records(bytes, b"PK\x01\x02")[index];
-    bytes[local + 22..local + 26].copy_from_slice(&value.to_le_bytes());
-    bytes[central + 24..central + 28].copy_from_slice(&value.to_le_bytes());
 }
 
 /// The one-line message of loading `path`, which must fail.
@@ -437,8 +419,7 @@ fn compression_methods_fmi_does_not_allow_and_encryption_are_refused_before_a_by
     // FMI's "FMU Distribution" allows methods 0 (store) and 8 (deflate) only, and no encryption.
     // The zip crate reads these others; PPMd (98) takes up to 256 MiB of memory per entry, as
     // its header says, before a byte is read. The binary's method field is rewritten in its
-    // local header (offset 8) and its central directory record (offset 10); the flags, for
-    // encryption, at offsets 6 and 8.
+    // local header and its central directory record; so are the flags, for encryption.
     let dir = tempfile::tempdir().unwrap();
     let good = dir.path().join("good.fmu");
     write_zip(
@@ -451,15 +432,13 @@ fn compression_methods_fmi_does_not_allow_and_encryption_are_refused_before_a_by
     let bytes = std::fs::read(&good).unwrap();
     let patched = |name: &str, at: (usize, usize), value: u16| {
         let mut b = bytes.clone();
-        let (local, central) = (records(&b, b"PK\x03\x04")[1], records(&b, b"PK\x01\x02")[1]);
-        b[local + at.0..local + at.0 + 2].copy_from_slice(&value.to_le_bytes());
-        b[central + at.1..central + at.1 + 2].copy_from_slice(&value.to_le_bytes());
+        patch_entry(&mut b, 1, at, &value.to_le_bytes());
         let path = dir.path().join(name);
         std::fs::write(&path, b).unwrap();
         path
     };
     for method in [9u16, 12, 14, 93, 98] {
-        let path = patched(&format!("method{method}.fmu"), (8, 10), method);
+        let path = patched(&format!("method{method}.fmu"), METHOD, method);
         let message = refusal(&path);
         assert!(
             message.contains("Decay.so\" is compressed with ")
@@ -474,8 +453,8 @@ fn compression_methods_fmi_does_not_allow_and_encryption_are_refused_before_a_by
             "method {method}: nothing written"
         );
     }
-    let flags = u16::from_le_bytes([bytes[records(&bytes, b"PK\x01\x02")[1] + 8], 0]);
-    let path = patched("encrypted.fmu", (6, 8), flags | 1);
+    let flags = u16::from_le_bytes([bytes[records(&bytes, b"PK\x01\x02")[1] + FLAGS.1], 0]);
+    let path = patched("encrypted.fmu", FLAGS, flags | 1);
     let message = refusal(&path);
     assert!(
         message.contains("Decay.so\" is encrypted, which FMI does not allow"),

@@ -474,3 +474,91 @@ fn what_pamsim_cannot_honour_is_refused_with_the_element_named() {
         );
     }
 }
+
+/// SSP's packaging allows compression methods 0 (store) and 8 (deflate) only, and no
+/// encryption, for every entry; and an SSP is held to the bounds of an FMU archive. Each such
+/// package is refused when it is opened, with the entry and the rule named, whether the SSD refers
+/// to the entry or not: a PPMd entry (98) would make the zip crate take up to 256 MiB before a
+/// byte is read, and a bomb or an entry whose header declares too few bytes would be inflated into
+/// memory. Through `pamsim run` each exits with 2 and one line, leaving nothing behind.
+#[test]
+fn zip_methods_ssp_does_not_allow_encryption_bombs_and_lying_sizes_are_refused() {
+    let entries = valid_entries();
+    let bytes = zip_bytes(entries);
+    let index_of = |name: &str| entries.iter().position(|(n, _)| n == name).unwrap();
+    let ssd = index_of("SystemStructure.ssd");
+    let fmu = entries
+        .iter()
+        .position(|(n, _)| n.ends_with(".fmu"))
+        .unwrap();
+    let fmu_name = entries[fmu].0.rsplit('/').next().unwrap().to_owned();
+    let patched = |index: usize, at: (usize, usize), value: &[u8]| {
+        let mut b = bytes.clone();
+        common::patch_entry(&mut b, index, at, value);
+        b
+    };
+    let mut cases = Vec::new();
+    let rule = "SSP allows only methods 0 (store) and 8 (deflate)";
+    for (index, name) in [(ssd, "SystemStructure.ssd"), (fmu, fmu_name.as_str())] {
+        for method in [9u16, 12, 14, 93, 98] {
+            cases.push(Case {
+                category: "compression method",
+                bytes: patched(index, common::METHOD, &method.to_le_bytes()),
+                expect: Some(format!("{name}\" is compressed with ")),
+            });
+        }
+        let central = common::records(&bytes, b"PK\x01\x02")[index];
+        let flags = u16::from_le_bytes([bytes[central + common::FLAGS.1], 0]);
+        cases.push(Case {
+            category: "encryption",
+            bytes: patched(index, common::FLAGS, &(flags | 1).to_le_bytes()),
+            expect: Some(format!("{name}\" is encrypted, which SSP does not allow")),
+        });
+    }
+    // 16 MiB of zeros deflate about 1000 times, past the ratio an FMU archive is held to.
+    let mut bomb = entries.clone();
+    bomb.push(("extra/org.example/zeros.bin".into(), vec![0; 16 << 20]));
+    cases.push(Case {
+        category: "bomb",
+        bytes: zip_bytes(&bomb),
+        expect: Some(format!("more than {} times", fmi_cosim::archive::MAX_RATIO)),
+    });
+    let mut lying = bytes.clone();
+    common::declare_size(&mut lying, ssd, 100);
+    cases.push(Case {
+        category: "declared size",
+        bytes: lying,
+        expect: Some("SystemStructure.ssd\" inflates past the 100 bytes it declares".into()),
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let mut failures = Vec::new();
+    for (n, case) in cases.iter().enumerate() {
+        let path = dir.path().join(format!("case{n}.ssp"));
+        std::fs::write(&path, &case.bytes).unwrap();
+        if let Err(why) = library_refuses(&path, case) {
+            failures.push(format!("{} #{n}: {why}", case.category));
+        }
+        if case.category == "compression method" {
+            let message = ssp::open(&path, ssp::Options::default())
+                .err()
+                .map(|e| e.to_string());
+            if !message.as_deref().is_some_and(|m| m.contains(rule)) {
+                failures.push(format!("{} #{n}: no rule in {message:?}", case.category));
+            }
+        }
+        if let Err(why) = command_refuses(dir.path(), &path) {
+            failures.push(format!("{} #{n} (command): {why}", case.category));
+        }
+        std::fs::remove_file(&path).unwrap();
+    }
+    assert!(
+        failures.is_empty(),
+        "{} failure(s):\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+    println!(
+        "{} refused packages, each through the command too",
+        cases.len()
+    );
+}

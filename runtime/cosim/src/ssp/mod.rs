@@ -33,7 +33,11 @@
 //! Anything with a meaning pamsim cannot honour (signal dictionaries, components that are SSDs or
 //! SSPs, Model Exchange, parameter connections, transformations other than the identity on
 //! connections, `ssv:Enumeration` and `ssv:Binary` values, unknown SSD elements) is refused with
-//! a one-line [`SspProblem`] naming the file and the element. Geometry, graphical elements,
+//! a one-line [`SspProblem`] naming the file and the element. An archive is checked whole when
+//! it is opened, before any entry is inflated: SSP's packaging rules (every entry stored or
+//! deflated, none encrypted) and the bounds of an FMU archive ([`crate::archive`]: entries,
+//! sizes, ratio); an entry read later is cut one byte past the size it declares and refused.
+//! Geometry, graphical elements,
 //! `ssd:Enumerations` and annotations of other tools carry no simulation meaning and are skipped.
 //!
 //! # What is written
@@ -151,6 +155,10 @@ pub enum SspProblem {
         /// What does not fit.
         reason: String,
     },
+    /// An archive that breaks SSP's packaging rules (a compression method other than 0 or 8,
+    /// encryption) or the bounds an FMU archive is held to (entries, sizes, ratio, an entry that
+    /// inflates past the size it declares).
+    Refused(String),
     /// No value for a setting of the run (the step or the stop time).
     Experiment(String),
     /// Reading or writing failed.
@@ -212,6 +220,7 @@ impl fmt::Display for SspProblem {
                 connector,
                 reason,
             } => write!(f, "{file}: connector {connector}: {reason}"),
+            SspProblem::Refused(why) => write!(f, "refused: {why}"),
             SspProblem::Experiment(what) => write!(f, "{what}"),
             SspProblem::Io(why) => write!(f, "{why}"),
         }

@@ -6,6 +6,7 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use super::SspProblem;
+use crate::archive;
 
 /// Where the files of an SSP are.
 pub(super) enum Package {
@@ -41,7 +42,7 @@ impl Package {
             return Ok((Package::Folder(folder), name));
         }
         let file = File::open(path).map_err(|e| SspProblem::Io(e.to_string()))?;
-        let archive =
+        let mut archive =
             zip::ZipArchive::new(file).map_err(|e| SspProblem::NotZip(one_line(&e.to_string())))?;
         // An entry that would unpack outside the folder makes the archive unsafe to unpack with
         // any tool, whether or not the SSD refers to it.
@@ -51,7 +52,24 @@ impl Package {
                 path: bad.to_owned(),
             });
         }
+        Self::check_entries(&mut archive)?;
         Ok((Package::Archive(archive), None))
+    }
+
+    /// Every entry of `archive`, referred to or not, under SSP's packaging rules (method 0 or 8,
+    /// no encryption) and the bounds of an FMU archive (count, sizes and ratio), before a byte
+    /// of any of them is inflated.
+    fn check_entries(archive: &mut zip::ZipArchive<File>) -> Result<(), SspProblem> {
+        archive::entry_count(archive.len()).map_err(SspProblem::Refused)?;
+        let mut sizes = archive::Sizes::default();
+        for index in 0..archive.len() {
+            let entry = archive
+                .by_index_raw(index)
+                .map_err(|e| SspProblem::NotZip(one_line(&e.to_string())))?;
+            archive::zip_rules(&entry, "SSP").map_err(SspProblem::Refused)?;
+            sizes.admit(&entry).map_err(SspProblem::Refused)?;
+        }
+        Ok(())
     }
 
     /// The bytes of `entry` (a resolved path); `referrer` names the file that asked for it.
@@ -66,11 +84,17 @@ impl Package {
                 if file.is_dir() {
                     return Err(missing());
                 }
-                let mut bytes =
-                    Vec::with_capacity(usize::try_from(file.size()).unwrap_or(0).min(1 << 26));
-                file.read_to_end(&mut bytes).map_err(|e| {
-                    SspProblem::Io(format!("{entry}: {}", one_line(&e.to_string())))
-                })?;
+                let size = file.size();
+                let mut bytes = Vec::with_capacity(usize::try_from(size).unwrap_or(0).min(1 << 26));
+                (&mut file)
+                    .take(archive::read_limit(size))
+                    .read_to_end(&mut bytes)
+                    .map_err(|e| {
+                        SspProblem::Io(format!("{entry}: {}", one_line(&e.to_string())))
+                    })?;
+                if bytes.len() as u64 > size {
+                    return Err(SspProblem::Refused(archive::past_size(entry, size)));
+                }
                 Ok(bytes)
             }
             Package::Folder(folder) => {

@@ -137,6 +137,39 @@ pub fn write_zip(path: &Path, entries: &[(&str, &[u8])]) {
     zip.finish().unwrap();
 }
 
+/// Offsets of the records with signature `sig` (`PK\x03\x04` local, `PK\x01\x02` central) in a
+/// zip archive's bytes.
+pub fn records(bytes: &[u8], sig: &[u8; 4]) -> Vec<usize> {
+    bytes
+        .windows(4)
+        .enumerate()
+        .filter(|(_, w)| w == sig)
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// Offsets of the general-purpose flags (bit 0: encrypted) in a local header and in a central
+/// directory record.
+pub const FLAGS: (usize, usize) = (6, 8);
+/// Offsets of the compression method in a local header and in a central directory record.
+pub const METHOD: (usize, usize) = (8, 10);
+/// Offsets of the uncompressed size in a local header and in a central directory record.
+pub const SIZE: (usize, usize) = (22, 24);
+
+/// Writes `value` at the offsets `at` (local header, central directory record) of the zip
+/// entry `index`.
+pub fn patch_entry(bytes: &mut [u8], index: usize, at: (usize, usize), value: &[u8]) {
+    let local = records(bytes, b"PK\x03\x04")[index] + at.0;
+    let central = records(bytes, b"PK\x01\x02")[index] + at.1;
+    bytes[local..local + value.len()].copy_from_slice(value);
+    bytes[central..central + value.len()].copy_from_slice(value);
+}
+
+/// Writes `value` as the declared uncompressed size of entry `index`, in both its headers.
+pub fn declare_size(bytes: &mut [u8], index: usize, value: u32) {
+    patch_entry(bytes, index, SIZE, &value.to_le_bytes());
+}
+
 /// `Decay.fmu` in `dir` with the model description `xml` and the library at `binary_path`
 /// inside the archive (normally `binaries/linux64/Decay.so`).
 pub fn decay_fmu_with(
