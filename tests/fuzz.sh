@@ -52,8 +52,10 @@ if [ -z "${TMPDIR:-}" ] && [ "$(stat -f -c %T /dev/shm 2>/dev/null)" = tmpfs ] &
 fi
 
 # No sanitizer: the code under test is safe Rust apart from the FMI boundaries, and the FMU
-# targets check those boundaries' contracts themselves; debug assertions catch overflow.
-FLAGS=(--fuzz-dir "$DIR" --sanitizer none --debug-assertions)
+# targets check those boundaries' contracts themselves; debug assertions catch overflow. Which
+# crates get comparison hooks is set in tests/fuzz/Cargo.toml (all but the SDP solver and the
+# code that instantiates it), so cargo-fuzz adds none itself.
+FLAGS=(--fuzz-dir "$DIR" --sanitizer none --debug-assertions --no-trace-compares)
 build_start=$SECONDS
 cargo +nightly fuzz build "${FLAGS[@]}"
 echo "fuzz: build took $((SECONDS - build_start)) s"
