@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The project's test command: installs what is missing, builds, packs the FMUs with their linux64
-# and win64 binaries, checks the formatting, lints, and runs the Rust tests, the fmpy suite, a
-# memcheck, the win64 binaries under Wine and, with a nightly toolchain, a bounded fuzzing run
+# and win64 binaries, checks the formatting, lints, builds the API docs (warnings fail), and runs
+# the Rust tests, the fmpy suite, a memcheck, the win64 binaries under Wine and, with a nightly
+# toolchain, a bounded fuzzing run
 # (without one the fuzz step says so: n/a). Every step runs (a step whose input failed is
 # skipped); the exit code is non-zero if any step failed, and a summary closes the output.
 #   bash tests/run.sh [extra pytest arguments]
@@ -105,6 +106,7 @@ if passed setup; then
     fi
     step fmt cargo fmt --all --check
     step clippy cargo clippy --release --workspace --all-targets -- -D warnings
+    step doc env RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps
     step cargo-test cargo test --release --workspace --no-fail-fast
     if passed pack; then
         # The build and the pack steps are done: the scripts below do not build or pack again.
@@ -134,7 +136,7 @@ if passed setup; then
         skip fuzz pack
     fi
 else
-    for s in build pack fmt clippy cargo-test pytest valgrind wine fuzz; do skip "$s" setup; done
+    for s in build pack fmt clippy doc cargo-test pytest valgrind wine fuzz; do skip "$s" setup; done
 fi
 
 echo

@@ -10,11 +10,11 @@ use crate::{OK, status_name};
 /// The recorded signals at every communication point, compared bit for bit.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Trajectory {
-    /// Plant contraction y [m] at t_k.
+    /// Plant contraction y \[m\] at t_k.
     pub y: Vec<f64>,
     /// Plant velocity v [m/s] at t_k.
     pub v: Vec<f64>,
-    /// Commanded pressure held over [t_k, t_k+1) [Pa].
+    /// Commanded pressure held over [t_k, t_k+1) \[Pa\].
     pub p_cmd: Vec<f64>,
 }
 

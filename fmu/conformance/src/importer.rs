@@ -225,7 +225,7 @@ fn newest(path: &Path) -> Option<(std::time::SystemTime, PathBuf)> {
 ///
 /// # Panics
 /// With the command to run when one is missing or older than a source it is built from
-/// ([`FMU_SOURCES`]): the suites must neither pass on fewer FMUs nor test an older build.
+/// (`FMU_SOURCES`): the suites must neither pass on fewer FMUs nor test an older build.
 pub fn packed_fmus() -> Vec<PathBuf> {
     let dir = fmu_dir();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");

@@ -77,7 +77,7 @@ impl Subsystem {
     }
 
     /// The subsystem `scheduling` picks at one instant, from the reference `(x_r, v_r)`, the
-    /// measured state `(x1, x2)` and the measured chamber pressure `p` [Pa].
+    /// measured state `(x1, x2)` and the measured chamber pressure `p` \[Pa\].
     pub fn schedule_by(
         scheduling: Scheduling,
         params: &PlantParams,
@@ -130,11 +130,11 @@ pub struct SubsystemModel {
     pub b0: f64,
     /// Damping pressure slope `B11` or `B21` [N s/(m Pa)].
     pub b1: f64,
-    /// Force offset `F0` [N].
+    /// Force offset `F0` \[N\].
     pub f0: f64,
     /// Force per pressure `F1` [N/Pa].
     pub f1: f64,
-    /// Moved mass `M = m0 + load` the controller believes [kg].
+    /// Moved mass `M = m0 + load` the controller believes \[kg\].
     pub mass: f64,
     /// Gravity [m/s²].
     pub g: f64,

@@ -22,7 +22,7 @@ pub enum Inversion {
 /// Reference sample `X_r`, `x_r'` and `x_r''` at one instant.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ReferenceSample {
-    /// `x_r` [m].
+    /// `x_r` \[m\].
     pub y: f64,
     /// `x_r'` [m/s].
     pub v: f64,
@@ -33,9 +33,9 @@ pub struct ReferenceSample {
 /// What the law computed at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LawOutput {
-    /// Pressure command after saturation [Pa]: the applied `u`.
+    /// Pressure command after saturation \[Pa\]: the applied `u`.
     pub u: f64,
-    /// Pressure command before saturation [Pa].
+    /// Pressure command before saturation \[Pa\].
     pub u_unsaturated: f64,
     /// The scheduled subsystem.
     pub subsystem: Subsystem,
@@ -167,7 +167,7 @@ impl TsLaw {
         self.evaluate_with_pressure(r, x1, x2, p, d_hat)
     }
 
-    /// [`TsLaw::evaluate`] with a measured chamber pressure `p` [Pa] for
+    /// [`TsLaw::evaluate`] with a measured chamber pressure `p` \[Pa\] for
     /// [`Scheduling::MeasuredPressure`] (the other schedulings ignore it). [`TsLaw::evaluate`]
     /// passes the model's holding pressure at `y = 0`.
     pub fn evaluate_with_pressure(
@@ -239,7 +239,7 @@ impl DisturbanceObserver {
         self.z + self.c1 * x1 + self.c2 * x2
     }
 
-    /// One forward-Euler step of `z` over `h` [s] from the state `(x1, x2)` at the start of the
+    /// One forward-Euler step of `z` over `h` \[s\] from the state `(x1, x2)` at the start of the
     /// step, with the subsystem's exact `a`, `b` (eqs 23-24) and the applied (saturated) `u`.
     pub fn advance(&mut self, model: &SubsystemModel, x1: f64, x2: f64, u: f64, h: f64) {
         let d_hat = self.estimate(x1, x2);
@@ -248,7 +248,7 @@ impl DisturbanceObserver {
         self.z += h * z_dot;
     }
 
-    /// Checks that a forward-Euler step of `h` [s] keeps the observer stable. The estimation
+    /// Checks that a forward-Euler step of `h` \[s\] keeps the observer stable. The estimation
     /// error obeys `d_tilde(n+1) = (1 - c2 h) d_tilde(n)` for a slowly varying disturbance, so
     /// the error decays only while `0 < c2 h < 2` (monotonically while `c2 h <= 1`).
     pub fn check_step(&self, h: f64) -> Result<(), ControlError> {

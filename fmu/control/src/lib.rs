@@ -87,7 +87,7 @@ pub enum ControlError {
     UnstableObserver {
         /// Observer gain [1/s].
         c2: f64,
-        /// Step [s].
+        /// Step \[s\].
         step: f64,
     },
 }

@@ -23,9 +23,9 @@ use clarabel::solver::{
 use crate::ControlError;
 use crate::fuzzy::{FuzzySubsystem, Subsystem};
 
-/// Unit of the position and velocity errors in the SDP [m], [m/s].
+/// Unit of the position and velocity errors in the SDP \[m\], [m/s].
 pub const STATE_UNIT: f64 = 0.01;
-/// Unit of the pressure in the SDP [Pa].
+/// Unit of the pressure in the SDP \[Pa\].
 pub const PRESSURE_UNIT: f64 = 1e5;
 
 /// Decision variables, in this order: `q11, q12, q22, g1, g2, kappa`.
@@ -278,7 +278,7 @@ pub fn synthesize_all(
 }
 
 /// Checks inequality (40), `(A - B_k H)' P + P (A - B_k H) < 0`, and the decay rate at each
-/// vertex `B_k = [0, f_k]` for gains `h` [SI] and `p` [SI]. Both are invariant under the state
+/// vertex `B_k = [0, f_k]` for gains `h` \[SI\] and `p` \[SI\]. Both are invariant under the state
 /// scaling, so they are evaluated in scaled units where the entries are of similar size.
 pub fn check_vertices(sub: &FuzzySubsystem, h: [f64; 2], p: [[f64; 2]; 2]) -> VertexCheck {
     let a = sub.model.a_matrix();

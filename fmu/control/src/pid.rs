@@ -14,12 +14,12 @@ pub struct PidGains {
     pub ki: f64,
     /// Derivative gain on the velocity error [Pa s/m] (paper: 1e3).
     pub kd: f64,
-    /// Constant bias [Pa]: the holding pressure at y = 0 of the plant model, for a bumpless start
+    /// Constant bias \[Pa\]: the holding pressure at y = 0 of the plant model, for a bumpless start
     /// (docs/paper-reading.md, "Controllers").
     pub bias: f64,
-    /// Lower pressure limit [Pa].
+    /// Lower pressure limit \[Pa\].
     pub p_min: f64,
-    /// Upper pressure limit [Pa].
+    /// Upper pressure limit \[Pa\].
     pub p_max: f64,
 }
 
@@ -48,7 +48,7 @@ impl PidGains {
 /// The PID output at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PidOutput {
-    /// Command after saturation [Pa].
+    /// Command after saturation \[Pa\].
     pub u: f64,
     /// Whether the command was clipped, which freezes the integral over the next step.
     pub saturated: bool,
@@ -87,7 +87,7 @@ impl Pid {
         })
     }
 
-    /// The command for position error `e = x_r - x1` [m] and velocity error `x_r' - x2` [m/s].
+    /// The command for position error `e = x_r - x1` \[m\] and velocity error `x_r' - x2` [m/s].
     pub fn output(&self, e: f64, e_dot: f64) -> PidOutput {
         let g = &self.gains;
         let raw = g.bias + g.kp * e + g.ki * self.integral + g.kd * e_dot;
@@ -98,7 +98,7 @@ impl Pid {
         }
     }
 
-    /// Integrates the error held over a step of `h` [s] (rectangle rule), unless the output at
+    /// Integrates the error held over a step of `h` \[s\] (rectangle rule), unless the output at
     /// the start of the step was saturated.
     pub fn advance(&mut self, e: f64, saturated: bool, h: f64) {
         if !saturated {

@@ -21,7 +21,7 @@ pub mod ts;
 pub struct Inputs {
     /// The reference sample `x_r, x_r', x_r''`.
     pub reference: ReferenceSample,
-    /// Measured contraction x1 [m].
+    /// Measured contraction x1 \[m\].
     pub y: f64,
     /// Measured velocity x2 [m/s].
     pub v: f64,

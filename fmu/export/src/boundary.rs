@@ -247,7 +247,7 @@ pub unsafe fn instantiate<M: Model>(
     }
 }
 
-/// `fmi2FreeInstance` (see [`crate::guard::free`]).
+/// `fmi2FreeInstance` (see `crate::guard::free`).
 ///
 /// # Safety
 /// `c` is null or a pointer returned by `instantiate::<M>` and not yet freed.

@@ -42,7 +42,7 @@
 //! example a `derivative` builder call on a state's derivative); the model description of each
 //! standard is derived from the generated rows, never from a second list.
 
-/// Declares variables once; see the [module documentation](self) for what it generates.
+/// Declares variables once; see the documentation of this module (`declare`) for what it generates.
 ///
 /// Each line is `name: Type causality(start?) .builder()..., "description" (=> field.path)?;`
 /// with `Type` one of `Real`, `Integer`, `Boolean` and `causality` one of the builder methods

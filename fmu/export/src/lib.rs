@@ -91,7 +91,7 @@ pub struct ModelInfo {
     pub variables: &'static [Variable],
     /// Units beyond [`SI_UNITS`] that the variables use.
     pub extra_units: &'static [Unit],
-    /// `DefaultExperiment`: start time, stop time and step size [s].
+    /// `DefaultExperiment`: start time, stop time and step size \[s\].
     pub default_experiment: (f64, f64, f64),
     /// Whether the FMU also offers Model Exchange (the model implements [`Model::evaluate`] and
     /// [`Model::update_discrete_states`]); its continuous states, derivatives and event

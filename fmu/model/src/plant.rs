@@ -46,7 +46,7 @@ impl DampingRule {
 /// Plant coefficients, SI units. Field names are the FMU parameter names in lower case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantParams {
-    /// F0 [N], eq 5: muscle force at zero pressure.
+    /// F0 \[N\], eq 5: muscle force at zero pressure.
     pub f0: f64,
     /// F1 [N/Pa], eq 5: force per pressure (positive: the printed sign of eq 12 is a typo, docs/paper-reading.md).
     pub f1: f64,
@@ -66,19 +66,19 @@ pub struct PlantParams {
     pub b20: f64,
     /// B21 [N s/(m Pa)], eq 4.
     pub b21: f64,
-    /// p0 [Pa], eqs 6-7: pressure where the spring law switches.
+    /// p0 \[Pa\], eqs 6-7: pressure where the spring law switches.
     pub p0: f64,
-    /// m0 [kg]: fixture mass, so that `M = m0 + load` never vanishes (docs/paper-reading.md).
+    /// m0 \[kg\]: fixture mass, so that `M = m0 + load` never vanishes (docs/paper-reading.md).
     pub m0: f64,
-    /// load [kg]: mass hung on the muscle.
+    /// load \[kg\]: mass hung on the muscle.
     pub load: f64,
     /// g [m/s^2].
     pub g: f64,
-    /// tau_p [s]: time constant of the first-order pressure lag, 0 for none.
+    /// tau_p \[s\]: time constant of the first-order pressure lag, 0 for none.
     pub tau_p: f64,
-    /// p_min [Pa]: lower pressure limit.
+    /// p_min \[Pa\]: lower pressure limit.
     pub p_min: f64,
-    /// p_max [Pa]: upper pressure limit.
+    /// p_max \[Pa\]: upper pressure limit.
     pub p_max: f64,
     /// Selects the damping branch.
     pub damping_rule: DampingRule,
@@ -142,7 +142,7 @@ impl fmt::Display for ParamError {
 impl std::error::Error for ParamError {}
 
 impl PlantParams {
-    /// Moving mass `M = m0 + load` [kg].
+    /// Moving mass `M = m0 + load` \[kg\].
     pub const fn mass(&self) -> f64 {
         self.m0 + self.load
     }
@@ -165,7 +165,7 @@ impl PlantParams {
         }
     }
 
-    /// Muscle force `F = F0 + F1 p` [N] (eq 5).
+    /// Muscle force `F = F0 + F1 p` \[N\] (eq 5).
     pub fn force(&self, p: f64) -> f64 {
         self.f0 + self.f1 * p
     }
@@ -216,7 +216,7 @@ impl PlantParams {
         p.max(self.p_min).min(self.p_max)
     }
 
-    /// Static pressure [Pa] that holds the muscle at rest at contraction `y` (not saturated).
+    /// Static pressure \[Pa\] that holds the muscle at rest at contraction `y` (not saturated).
     ///
     /// Solves `K(p) y = F0 + F1 p - M g` on the low branch,
     /// `(K20 y - F0 + M g) / (F1 - K21 y)`, and on the high branch when that exceeds p0. Where no
@@ -403,11 +403,11 @@ impl PlantParams {
 /// Every piece of the plant's internal state: restoring it reproduces a trajectory bit for bit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantState {
-    /// Contraction y [m].
+    /// Contraction y \[m\].
     pub y: f64,
     /// Velocity y' [m/s].
     pub v: f64,
-    /// Chamber pressure p [Pa].
+    /// Chamber pressure p \[Pa\].
     pub p: f64,
     /// Damping branch in use: inflation (true) or deflation. Under the pressure-rate rule it is
     /// the memory that keeps the branch while p is steady.
@@ -448,7 +448,7 @@ struct Probe {
 }
 
 impl Plant {
-    /// The plant at contraction `y0` [m] and velocity `v0` [m/s], with the (saturated) holding
+    /// The plant at contraction `y0` \[m\] and velocity `v0` [m/s], with the (saturated) holding
     /// pressure of `y0`, on the inflation branch when `v0 >= 0`. `params` should pass
     /// [`PlantParams::validate`]: other values give meaningless numbers, never a panic.
     pub fn new(params: PlantParams, y0: f64, v0: f64) -> Self {
@@ -479,7 +479,7 @@ impl Plant {
         self.state = s;
     }
 
-    /// Contraction y [m].
+    /// Contraction y \[m\].
     pub fn y(&self) -> f64 {
         self.state.y
     }
@@ -489,12 +489,12 @@ impl Plant {
         self.state.v
     }
 
-    /// Chamber pressure p [Pa].
+    /// Chamber pressure p \[Pa\].
     pub fn p(&self) -> f64 {
         self.state.p
     }
 
-    /// Muscle force `F0 + F1 p` [N] at the current pressure.
+    /// Muscle force `F0 + F1 p` \[N\] at the current pressure.
     pub fn muscle_force(&self) -> f64 {
         self.params.force(self.state.p)
     }
@@ -510,8 +510,8 @@ impl Plant {
         }
     }
 
-    /// Advances by `h` [s] with the command `p_cmd` [Pa] held over the step and the external force
-    /// `f_ext` [N] (positive along y). The command is saturated to `[p_min, p_max]`; with
+    /// Advances by `h` \[s\] with the command `p_cmd` \[Pa\] held over the step and the external force
+    /// `f_ext` \[N\] (positive along y). The command is saturated to `[p_min, p_max]`; with
     /// `tau_p > 0` the pressure follows `p' = (p_cmd - p)/tau_p`, else it takes the command at once.
     /// A step with `h` not positive or not finite changes nothing.
     pub fn step(&mut self, p_cmd: f64, f_ext: f64, h: f64) {

@@ -8,11 +8,11 @@ use crate::plant::ParamError;
 /// A cosine reference with analytic derivatives. Field names are the FMU parameter names.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reference {
-    /// Mean contraction [m].
+    /// Mean contraction \[m\].
     pub offset: f64,
-    /// Half the stroke [m].
+    /// Half the stroke \[m\].
     pub amplitude: f64,
-    /// Frequency [Hz].
+    /// Frequency \[Hz\].
     pub freq: f64,
 }
 
@@ -33,7 +33,7 @@ impl Default for Reference {
 }
 
 impl Reference {
-    /// `(y_ref, v_ref, a_ref)` at time `t` [s], in m, m/s, m/s^2.
+    /// `(y_ref, v_ref, a_ref)` at time `t` \[s\], in m, m/s, m/s^2.
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
         let w = TAU * self.freq;
         let (sin, cos) = (w * t).sin_cos();

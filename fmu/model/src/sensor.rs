@@ -36,7 +36,7 @@ use rand_distr::{Distribution as _, StandardNormal};
 
 use crate::plant::ParamError;
 
-/// Two sample times closer than this [s] are the same time: far below any usable step, far above
+/// Two sample times closer than this \[s\] are the same time: far below any usable step, far above
 /// the rounding of `t = t0 + n h` over any run.
 const SAME_TIME: f64 = 1e-9;
 
@@ -46,15 +46,15 @@ pub const MAX_ORDER: usize = 4;
 /// Parameters of the sensor. Field names are the FMU parameter names.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SensorParams {
-    /// Quantization step of the position reading [m]; 0 = none.
+    /// Quantization step of the position reading \[m\]; 0 = none.
     pub resolution: f64,
-    /// Standard deviation of the white noise added before quantization [m]; 0 = none.
+    /// Standard deviation of the white noise added before quantization \[m\]; 0 = none.
     pub noise_sd: f64,
     /// Seed of the noise generator.
     pub seed: u64,
-    /// Transport delay of the position reading [s].
+    /// Transport delay of the position reading \[s\].
     pub delay: f64,
-    /// Cutoff frequency of the velocity filter [Hz].
+    /// Cutoff frequency of the velocity filter \[Hz\].
     pub cutoff: f64,
     /// Order of the velocity filter's low-pass, 1 to [`MAX_ORDER`].
     pub order: usize,
@@ -135,9 +135,9 @@ impl Default for SensorParams {
 /// One committed sample of the input.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
-    /// True position [m].
+    /// True position \[m\].
     pub y: f64,
 }
 
@@ -150,11 +150,11 @@ pub struct SensorState {
     pub stages: [f64; MAX_ORDER],
     /// `y_meas` at the last sample: the filter's input there.
     pub y_meas: f64,
-    /// Time of the last sample [s].
+    /// Time of the last sample \[s\].
     pub t: f64,
-    /// Noise of the last sample [m].
+    /// Noise of the last sample \[m\].
     pub noise_last: f64,
-    /// Noise of the next sample [m].
+    /// Noise of the next sample \[m\].
     pub noise_next: f64,
     /// Position of the noise generator in its stream (ChaCha8 word position).
     pub word_pos: u128,
@@ -171,7 +171,7 @@ pub struct Sensor {
 /// What the sensor outputs at one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reading {
-    /// Measured position [m].
+    /// Measured position \[m\].
     pub y_meas: f64,
     /// Estimated velocity [m/s].
     pub v_est: f64,

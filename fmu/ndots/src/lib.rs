@@ -99,7 +99,7 @@ impl Design {
     }
 }
 
-/// Refuses a step `h` [s] at which the forward-Euler observer diverges, with the reason.
+/// Refuses a step `h` \[s\] at which the forward-Euler observer diverges, with the reason.
 fn check_step(observer: &DisturbanceObserver, h: f64) -> Result<(), ModelError> {
     observer
         .check_step(h)

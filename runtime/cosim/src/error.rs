@@ -117,17 +117,17 @@ pub enum ScenarioProblem {
     /// Start or stop time not finite or stop before start.
     #[error("need finite start < stop, got start = {start}, stop = {stop}")]
     BadInterval {
-        /// Start time [s].
+        /// Start time \[s\].
         start: f64,
-        /// Stop time [s].
+        /// Stop time \[s\].
         stop: f64,
     },
     /// `stop - start` is not a whole number of steps.
     #[error("stop - start = {span} s is not a whole number of steps of {step} s")]
     NotWholeSteps {
-        /// Simulated span [s].
+        /// Simulated span \[s\].
         span: f64,
-        /// Communication step [s].
+        /// Communication step \[s\].
         step: f64,
     },
     /// `record_every` is zero.
@@ -223,7 +223,7 @@ pub enum ScenarioProblem {
     MetricFrom {
         /// Metric name.
         name: String,
-        /// Its start time [s].
+        /// Its start time \[s\].
         from: f64,
     },
 }
@@ -272,7 +272,7 @@ pub enum Error {
         call: &'static str,
         /// The returned status (Discard, Error, Fatal, Pending).
         status: String,
-        /// Communication point of the failing call [s].
+        /// Communication point of the failing call \[s\].
         time: f64,
         /// What the FMU logged for it, or a note that it logged nothing.
         message: String,

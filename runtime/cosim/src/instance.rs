@@ -4,7 +4,7 @@
 //! with the status `fmi2Pending` or a number outside `fmi2Status` (its Rust callback panics
 //! inside an `extern "C"` function). An [`Instance`] is created through the same binding (the
 //! `fmi` crate's `dlopen` of the FMU's library) but with the logger of `src/logger.c`, which
-//! formats the message and gives it to [`fmi_cosim_log`]: any status is accepted, and the message
+//! formats the message and gives it to `fmi_cosim_log`: any status is accepted, and the message
 //! reaches the `log` facade as the `fmi` crate's would (target: the instance name, module path
 //! [`FMU_MODULE`]), so [`crate::logging`] shows and keeps it. Every call that returns a status
 //! maps a number outside the enum to a [`Failed`] that says so instead of panicking.

@@ -3,9 +3,9 @@
 //! The `fmi` crate's FMI 3.0 instances panic inside an `extern "C"` function when an FMU logs or
 //! returns a status outside `fmi3Status`, and give the FMU no instance environment. An
 //! [`Instance3`] is made through the same binding (the `fmi` crate's `dlopen` of the library,
-//! [`fmi::fmi3::binding::Fmi3Binding`]) with the callback [`log_message`], whose instance
+//! [`fmi::fmi3::binding::Fmi3Binding`]) with the callback `log_message`, whose instance
 //! environment is the instance's name: any status is accepted and the message reaches the `log`
-//! facade as an FMI 2.0 instance's does ([`crate::instance::deliver`]).
+//! facade as an FMI 2.0 instance's does (`crate::instance::deliver`).
 //!
 //! The FMI 3.0 co-simulation state machine, as the master drives it (FMI 3.0, section 4.2):
 //! `fmi3InstantiateCoSimulation` -> Instantiated -> `fmi3EnterInitializationMode` -> `fmi3ExitInitializationMode`
@@ -245,7 +245,7 @@ impl Instance3 {
 }
 
 /// The Model Exchange functions (FMI 3.0, section 3.2), for an instance made for Model Exchange
-/// (`event_mode` `None` in [`Instance3::new`]): the loader hands such a binding out only when
+/// (`event_mode` `None` in `Instance3::new`): the loader hands such a binding out only when
 /// it exports all of them. Slices are passed with their lengths, which [`crate::me`] makes the
 /// FMU's counts. Booleans come back through bytes, as in `leave_event_mode`.
 impl crate::me::MeCalls for Instance3 {

@@ -74,7 +74,7 @@ const BATCHES: usize = 3;
 ///
 /// The formatting and the writing happen on a thread of the recorder's own: a row costs the run
 /// a copy of its values into a batch, and a full batch is handed over while the next one fills
-/// (three batches of [`BATCH_VALUES`] values, allocated when the recorder is created, so that
+/// (three batches of `BATCH_VALUES` values, allocated when the recorder is created, so that
 /// recording allocates nothing per row). A failed write stops the writer, and the run's next
 /// handover, or [`Recorder::end`], returns the error.
 ///
@@ -378,7 +378,7 @@ fn write_batches<W: Write>(
 pub struct MemoryRecorder {
     /// Column names (without `time`).
     pub labels: Vec<String>,
-    /// Recorded times [s].
+    /// Recorded times \[s\].
     pub time: Vec<f64>,
     /// One vector per label.
     pub columns: Vec<Vec<f64>>,

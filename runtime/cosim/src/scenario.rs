@@ -18,7 +18,7 @@
 //! interface = "me"                    # "cs" or "me"; default "cs" when the FMU has it, else "me"
 //! rtol = 1e-10                        # Model Exchange only: the integrator's relative tolerance
 //! atol = 1e-12                        # Model Exchange only: absolute tolerance x each state's nominal
-//! max_step = 1e-3                     # Model Exchange only: largest integrator step [s]
+//! max_step = 1e-3                     # Model Exchange only: largest integrator step \[s\]
 //!
 //! [[connection]]
 //! from = "controller.p_cmd"           # an output
@@ -52,12 +52,12 @@ use crate::error::{Error, ScenarioProblem};
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
-    /// Start time [s].
+    /// Start time \[s\].
     #[serde(default)]
     pub start: f64,
-    /// Stop time [s].
+    /// Stop time \[s\].
     pub stop: f64,
-    /// Communication step [s].
+    /// Communication step \[s\].
     pub step: f64,
     /// Record every k-th communication point.
     #[serde(default = "one")]
@@ -106,7 +106,7 @@ pub struct Component {
     /// `rtol`).
     #[serde(default)]
     pub atol: Option<f64>,
-    /// Model Exchange only: largest integrator step [s] (default: none beyond the
+    /// Model Exchange only: largest integrator step \[s\] (default: none beyond the
     /// communication step).
     #[serde(default)]
     pub max_step: Option<f64>,
@@ -146,7 +146,7 @@ pub struct Metric {
     pub reference: String,
     /// `instance.variable` of the signal.
     pub signal: String,
-    /// First time included [s] (default: start).
+    /// First time included \[s\] (default: start).
     pub from: Option<f64>,
 }
 

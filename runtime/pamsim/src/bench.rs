@@ -49,14 +49,14 @@ use fmi_cosim::scenario::{Scenario, Value};
 pub mod scaling;
 pub use scaling::{Scaling, SweepOptions};
 
-/// Model time of a full benchmark run [s] (200 000 steps).
+/// Model time of a full benchmark run \[s\] (200 000 steps).
 pub const STOP: f64 = compare::STOP;
-/// Model time of `--quick` [s]: the tracking metric (from 0.5 s on) then covers 5 001 points.
+/// Model time of `--quick` \[s\]: the tracking metric (from 0.5 s on) then covers 5 001 points.
 pub const QUICK_STOP: f64 = 1.0;
-/// Direct and FMU runs must end within this distance [m]: both do the same arithmetic in the same
+/// Direct and FMU runs must end within this distance \[m\]: both do the same arithmetic in the same
 /// order, so only rounding in the last bits of a position of about 1e-2 m may differ.
 pub const AGREEMENT: f64 = 1e-12;
-/// The Model Exchange plant ends within this distance [m] of the co-simulation one: pamsim's
+/// The Model Exchange plant ends within this distance \[m\] of the co-simulation one: pamsim's
 /// integrator at [`ME_RTOL`] against the exact integrator (the test suite measures 4e-14 m over
 /// 20 s and holds it to 1e-6 m).
 pub const ME_AGREEMENT: f64 = 1e-9;
@@ -71,7 +71,7 @@ const ALPHA: f64 = 20.0;
 /// Controllers: c1 = -5000 1/s², c2 = 0.003 / h = 30 1/s).
 const C1: f64 = -5000.0;
 const C2: f64 = 30.0;
-/// PidController's default bias: the nominal holding pressure at y = 0 [Pa]
+/// PidController's default bias: the nominal holding pressure at y = 0 \[Pa\]
 /// (docs/paper-reading.md, Controllers).
 const PID_BIAS: f64 = (1.0 * 9.81 + 202.32) / 0.007;
 /// Speed targets of the benchmark: pamsim's stepping at most 1.3 times the in-process loop's for
@@ -118,9 +118,9 @@ pub enum BenchError {
         what: &'static str,
         /// `pamsim` or `fmpy`.
         master: &'static str,
-        /// Direct value [m].
+        /// Direct value \[m\].
         direct: f64,
-        /// The master's value [m].
+        /// The master's value \[m\].
         other: f64,
     },
     /// The pamsim run recorded no `column`.
@@ -197,7 +197,7 @@ pub struct Options {
     pub fmu_dir: PathBuf,
     /// Folder with the five FMI 3.0 FMUs, or `None` to skip the FMI 3.0 loops.
     pub fmu3_dir: Option<PathBuf>,
-    /// Model time of each closed loop [s], a whole number of steps.
+    /// Model time of each closed loop \[s\], a whole number of steps.
     pub stop: f64,
     /// Runs of each measurement (at least 1).
     pub repeat: usize,
@@ -236,9 +236,9 @@ pub struct Way {
     pub whole: Timing,
     /// Setup alone.
     pub setup: Timing,
-    /// Final plant position [m].
+    /// Final plant position \[m\].
     pub y_final: f64,
-    /// Max of `|y_ref - y|` from 0.5 s on [m] (not measured by fmpy: NaN).
+    /// Max of `|y_ref - y|` from 0.5 s on \[m\] (not measured by fmpy: NaN).
     pub max_error: f64,
     /// FMI calls (get, set, doStep) the master makes per step, where counted.
     pub calls_per_step: Option<u64>,
@@ -272,7 +272,7 @@ pub struct LoopBench {
 /// Everything one benchmark run measured.
 #[derive(Debug, Clone)]
 pub struct Report {
-    /// Model time of each loop [s].
+    /// Model time of each loop \[s\].
     pub stop: f64,
     /// Communication steps of each loop.
     pub steps: u64,
@@ -284,7 +284,7 @@ pub struct Report {
     pub csv: Timing,
     /// Rows each CSV run wrote.
     pub csv_rows: u64,
-    /// The built-in scenario recording every step to CSV, with [`EVERY_STEP_EXTRA`] columns more.
+    /// The built-in scenario recording every step to CSV, with `EVERY_STEP_EXTRA` columns more.
     pub every_step: Timing,
     /// Rows and columns (with time) of each every-step run.
     pub every_step_shape: (u64, usize),
@@ -1142,7 +1142,7 @@ fn ratio(a: Duration, b: Duration) -> f64 {
 }
 
 /// The least `pamsim / direct` a loop can reach through this master: the direct loop plus
-/// `calls` FMI calls per step, each at `per_call`, what one costs in the [`MASTER_LOOP`] loop,
+/// `calls` FMI calls per step, each at `per_call`, what one costs in the `MASTER_LOOP` loop,
 /// whose models cost next to nothing. Only FMUs faster than that C FMU, or a master with less to
 /// do per call, get below it.
 pub fn floor_over_direct(direct_per_step: Duration, calls: u64, per_call: Duration) -> f64 {
@@ -1613,13 +1613,13 @@ pub fn workspace_root() -> Option<PathBuf> {
     })
 }
 
-/// Model times [s] of the two short runs whose instruction counts are subtracted: start-up
+/// Model times \[s\] of the two short runs whose instruction counts are subtracted: start-up
 /// (loading, instantiation, the LMI synthesis) is the same in both and cancels.
 const INSTRUCTION_RUNS: [f64; 2] = [1.0, 2.0];
 
 /// Instructions per step of the built-in NDOTS scenario through pamsim (`pamsim run --stop T`
 /// of the executable `pamsim`, FMUs from `fmu_dir`), as a sentence: the count of a run of
-/// [`INSTRUCTION_RUNS`]`[1]` minus that of [`INSTRUCTION_RUNS`]`[0]`, divided by the steps
+/// `INSTRUCTION_RUNS[1]` minus that of `INSTRUCTION_RUNS[0]`, divided by the steps
 /// between. Counted by `perf stat -e instructions` where the machine's counters work, else by
 /// `valgrind --tool=callgrind` when it is on PATH (some 50 times slower than a native run);
 /// otherwise the sentence says neither is available.

@@ -39,13 +39,13 @@ pub const CONTROLLERS: [(&str, &str); 3] = [
     ("TS", "TsController.fmu"),
     ("NDOTS", "NdotsController.fmu"),
 ];
-/// Loads [kg] of the paper's two experiments.
+/// Loads \[kg\] of the paper's two experiments.
 pub const LOADS: [f64; 2] = [0.0, 2.5];
-/// Simulated time [s].
+/// Simulated time \[s\].
 pub const STOP: f64 = 20.0;
-/// Communication step [s], the paper's sampling time.
+/// Communication step \[s\], the paper's sampling time.
 pub const STEP: f64 = 1e-4;
-/// Metrics exclude the start-up transient before this time [s].
+/// Metrics exclude the start-up transient before this time \[s\].
 pub const METRIC_FROM: f64 = 0.5;
 /// Rows are kept for the figures every this many steps (1 ms).
 pub const RECORD_EVERY: u64 = 10;
@@ -74,8 +74,8 @@ pub const FMU_FILES: [&str; 6] = [
     SENSOR_FILE,
 ];
 
-/// The maximum absolute tracking errors [mm] the paper reports from its experiment, by load
-/// [kg]: PID, TS, NDOTS (the paper gives no TS figure with the load).
+/// The maximum absolute tracking errors \[mm\] the paper reports from its experiment, by load
+/// \[kg\]: PID, TS, NDOTS (the paper gives no TS figure with the load).
 pub const PAPER_MAX_MM: [(f64, [Option<f64>; 3]); 2] = [
     (0.0, [Some(0.83), Some(1.18), Some(0.74)]),
     (2.5, [Some(7.4), None, Some(1.88)]),
@@ -354,23 +354,23 @@ pub fn parameter_sets<'f>(
 pub struct LoopResult {
     /// Test condition.
     pub condition: Condition,
-    /// Plant load [kg].
+    /// Plant load \[kg\].
     pub load: f64,
     /// Column name ([`Column::name`]).
     pub controller: &'static str,
-    /// Max of `|y_ref - y|` from 0.5 s on [m].
+    /// Max of `|y_ref - y|` from 0.5 s on \[m\].
     pub max: f64,
-    /// RMS of `y_ref - y` from 0.5 s on [m].
+    /// RMS of `y_ref - y` from 0.5 s on \[m\].
     pub rms: f64,
-    /// Max of `|y_ref - y|` over the whole run, from t = 0 [m].
+    /// Max of `|y_ref - y|` over the whole run, from t = 0 \[m\].
     pub max_all: f64,
-    /// RMS of `y_ref - y` over the whole run [m].
+    /// RMS of `y_ref - y` over the whole run \[m\].
     pub rms_all: f64,
-    /// Recorded times, every 1 ms [s].
+    /// Recorded times, every 1 ms \[s\].
     pub time: Vec<f64>,
-    /// Reference position [m].
+    /// Reference position \[m\].
     pub y_ref: Vec<f64>,
-    /// Plant position [m].
+    /// Plant position \[m\].
     pub y: Vec<f64>,
 }
 
@@ -663,7 +663,7 @@ pub fn orderings(loops: &[LoopResult]) -> Vec<String> {
         .collect()
 }
 
-/// The paper's reported maximum error [mm] of a column at `load`, for the main table's columns.
+/// The paper's reported maximum error \[mm\] of a column at `load`, for the main table's columns.
 fn paper_max(name: &str, load: f64) -> Option<f64> {
     let k = CONTROLLERS.iter().position(|(n, _)| *n == name)?;
     PAPER_MAX_MM

@@ -1,6 +1,6 @@
 //! pamsim: the study of the PAM paper's controllers on the general co-simulation library
 //! [`fmi_cosim`]: the comparison of PID, TS and NDOTS ([`compare`]), its figures ([`plot`]), the
-//! benchmark ([`bench`]) and the Monte Carlo sweeps ([`sweep`]).
+//! benchmark ([`bench`](mod@bench)) and the Monte Carlo sweeps ([`sweep`]).
 //!
 //! ```no_run
 //! use std::path::Path;

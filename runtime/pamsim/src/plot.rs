@@ -26,7 +26,7 @@ const BUCKETS: usize = 850;
 pub struct Series<'a> {
     /// Legend text.
     pub label: String,
-    /// Times [s].
+    /// Times \[s\].
     pub time: &'a [f64],
     /// Values in display units.
     pub values: Vec<f64>,

@@ -246,7 +246,7 @@ pub unsafe fn instantiate_scheduled_execution<M: Model>(
     std::ptr::null_mut()
 }
 
-/// `fmi3FreeInstance` (see [`crate::guard::free`]).
+/// `fmi3FreeInstance` (see `crate::guard::free`).
 ///
 /// # Safety
 /// `c` is null or a pointer returned by this module's instantiate functions, not yet freed.

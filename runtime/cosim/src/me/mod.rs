@@ -52,7 +52,7 @@ use differential_equations::status::Status;
 use differential_equations::tolerance::Tolerance;
 use differential_equations::traits::State;
 
-/// Width [s] of the bracket a state event is located to. Far below the communication steps and
+/// Width \[s\] of the bracket a state event is located to. Far below the communication steps and
 /// the solver tolerances used; a located event moves a state by at most the jump of its
 /// derivative times this.
 pub const EVENT_TIME_TOLERANCE: f64 = 1e-12;
@@ -73,7 +73,7 @@ pub struct Tolerances {
     pub rtol: f64,
     /// Absolute tolerance, scaled for each state by its nominal value.
     pub atol: f64,
-    /// Largest integrator step [s] (`None`: only the communication step bounds it).
+    /// Largest integrator step \[s\] (`None`: only the communication step bounds it).
     pub max_step: Option<f64>,
 }
 

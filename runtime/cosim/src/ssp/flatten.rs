@@ -75,9 +75,9 @@ pub(super) fn components<'a>(
 /// Settings given on the command line, which take precedence over the SSD.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Options {
-    /// Communication step [s].
+    /// Communication step \[s\].
     pub step: Option<f64>,
-    /// Stop time [s].
+    /// Stop time \[s\].
     pub stop: Option<f64>,
 }
 

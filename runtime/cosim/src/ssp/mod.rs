@@ -2,9 +2,9 @@
 //! to FMI): a whole co-simulation system (FMUs, their wiring, parameter sets and the experiment)
 //! in one `.ssp` archive that other tools open as it is.
 //!
-//! [`read`] turns an SSP (an archive, an unpacked folder, or a lone `.ssd`) into a
+//! [`open`] turns an SSP (an archive, an unpacked folder, or a lone `.ssd`) into a
 //! [`Scenario`](crate::scenario::Scenario) and its loaded FMUs, so the master runs it as it runs a
-//! TOML scenario; [`write`] does the reverse for any scenario.
+//! TOML scenario; [`write()`] does the reverse for any scenario.
 //!
 //! # What is read
 //! - `SystemStructure.ssd` of the archive, or another SSD of it selected with a fragment

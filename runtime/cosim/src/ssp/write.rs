@@ -30,7 +30,7 @@ pub struct ParameterSet {
     pub values: BTreeMap<String, BTreeMap<String, Value>>,
 }
 
-/// What [`write`] wrote.
+/// What [`write()`] wrote.
 #[derive(Debug, Clone)]
 pub struct Written {
     /// The archive.

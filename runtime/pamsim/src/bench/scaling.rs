@@ -38,7 +38,7 @@ pub struct SweepOptions {
     pub samples: usize,
     /// Threads of the parallel run, and one-thread copies run at once (at least 2).
     pub threads: usize,
-    /// Model time of each loop [s] instead of the file's, or `None`.
+    /// Model time of each loop \[s\] instead of the file's, or `None`.
     pub stop: Option<f64>,
 }
 
@@ -51,7 +51,7 @@ pub struct Scaling {
     pub loops: usize,
     /// Samples of each run.
     pub samples: usize,
-    /// Model time of each loop [s].
+    /// Model time of each loop \[s\].
     pub model_time: f64,
     /// Threads of the parallel run, and copies run at once.
     pub threads: usize,

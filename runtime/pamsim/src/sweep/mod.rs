@@ -52,9 +52,9 @@
 //! # What a row holds
 //!
 //! Per (sample, controller): the applied parameter values, then the scenario metric's max and
-//! RMS of `|reference - signal|` [m], and over the same window (communication points
+//! RMS of `|reference - signal|` \[m\], and over the same window (communication points
 //! `n >= n_from` of the metric, `N` the last) the command's total variation
-//! `TV = sum_(n > n_from) |u_n - u_(n-1)|` [Pa], its mean rate `TV / ((N - n_from) h)` [Pa/s]
+//! `TV = sum_(n > n_from) |u_n - u_(n-1)|` \[Pa\], its mean rate `TV / ((N - n_from) h)` [Pa/s]
 //! and its peak rate: the largest TV of consecutive windows of `chatter_window` (rounded to
 //! whole steps) from `n_from` on, divided by the window's length [Pa/s]; a metric window
 //! shorter than one chatter window gives its mean rate.
@@ -76,7 +76,7 @@
 //!
 //! [`schema`] reads the sweep file and makes the draws, [`run`] runs the closed loops on all
 //! cores, [`tables`] computes the statistics and writes the CSV, text and Markdown tables, and
-//! [`figures`] draws the box plot and the scatter figure with the figure code of
+//! [`figures()`] draws the box plot and the scatter figure with the figure code of
 //! [`crate::plot`].
 
 pub mod figures;

@@ -15,9 +15,9 @@ use super::{Plan, Sweep};
 /// Metrics of a completed run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Metrics {
-    /// Max of `|reference - signal|` [m].
+    /// Max of `|reference - signal|` \[m\].
     pub max_error: f64,
-    /// RMS of `reference - signal` [m].
+    /// RMS of `reference - signal` \[m\].
     pub rms_error: f64,
     /// Total variation of the command over the metric window [command unit, Pa].
     pub command_tv: f64,

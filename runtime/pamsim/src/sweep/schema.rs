@@ -18,7 +18,7 @@ use fmi_cosim::scenario::{Scenario, Value, split_reference};
 /// documentation for where it comes from).
 pub const DEFAULT_CHATTER_TV_RATE: f64 = 1e6;
 
-/// Default length of the windows over which the command's TV rate is judged [s].
+/// Default length of the windows over which the command's TV rate is judged \[s\].
 pub const DEFAULT_CHATTER_WINDOW: f64 = 0.1;
 
 /// Default limit on consecutive invalid draws of one sample under [`Invalid::Redraw`].
@@ -149,7 +149,7 @@ pub struct Sweep {
     pub metric: usize,
     /// Chatter threshold on the peak TV rate [Pa/s].
     pub chatter_tv_rate: f64,
-    /// Length of the chatter windows [s].
+    /// Length of the chatter windows \[s\].
     pub chatter_window: f64,
     /// Abscissa of the scatter figure, if any parameter is drawn.
     pub x_axis: Option<String>,

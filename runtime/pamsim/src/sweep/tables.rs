@@ -36,9 +36,9 @@ pub struct Summary {
     pub rejections: usize,
     /// Completed runs that chattered.
     pub chattered: usize,
-    /// Max error [m].
+    /// Max error \[m\].
     pub max_error: Stats,
-    /// RMS error [m].
+    /// RMS error \[m\].
     pub rms_error: Stats,
     /// Command TV rate [Pa/s].
     pub command_tv_rate: Stats,
@@ -237,7 +237,7 @@ pub fn table(summaries: &[Summary]) -> String {
     s
 }
 
-/// The figures of a summary row in display units: max and RMS error median, p95, worst [mm],
+/// The figures of a summary row in display units: max and RMS error median, p95, worst \[mm\],
 /// then peak TV median and worst [MPa/s].
 fn display_figures(m: &Summary) -> [f64; 8] {
     [
