@@ -8,8 +8,8 @@
 //! than [`MAX_RATIO`] times its compressed size. While writing, an entry that inflates past the
 //! size it declared is cut at that size plus one byte and refused, so an archive that lies about
 //! its sizes writes at most [`MAX_TOTAL_SIZE`] + [`MAX_ENTRIES`] bytes before it is refused.
-//! The SSP reader holds `.ssp` archives to the same methods and bounds (SSP's packaging states
-//! the same ZIP rules as FMI).
+//! The SSP reader holds every entry of an `.ssp` archive to the same methods and to the bounds on
+//! one entry (SSP's packaging states the same ZIP rules as FMI).
 //!
 //! The loader extracts an FMU with [`extract_platforms`]: every entry is checked as above, but
 //! of the files under `binaries/` only those of the host's platform folders are written (the
@@ -193,20 +193,31 @@ impl Sizes {
         &mut self,
         entry: &zip::read::ZipFile<'_, R>,
     ) -> Result<(), String> {
-        let size = entry.size();
-        self.total = self.total.saturating_add(size);
+        self.total = self.total.saturating_add(entry.size());
         if self.total > MAX_TOTAL_SIZE {
             return Err(format!("more than {MAX_TOTAL_SIZE} bytes once extracted"));
         }
-        if size > RATIO_EXEMPT_SIZE && size / entry.compressed_size().max(1) > MAX_RATIO {
-            return Err(format!(
-                "entry \"{}\" inflates {} bytes to {size}, more than {MAX_RATIO} times",
-                escaped(entry.name()),
-                entry.compressed_size()
-            ));
-        }
-        Ok(())
+        one_entry(entry)
     }
+}
+
+/// Whether one entry keeps to [`MAX_TOTAL_SIZE`] and to [`MAX_RATIO`] times its compressed size.
+pub(crate) fn one_entry<R: Read>(entry: &zip::read::ZipFile<'_, R>) -> Result<(), String> {
+    let size = entry.size();
+    if size > MAX_TOTAL_SIZE {
+        return Err(format!(
+            "entry \"{}\" declares {size} bytes, more than {MAX_TOTAL_SIZE}",
+            escaped(entry.name())
+        ));
+    }
+    if size > RATIO_EXEMPT_SIZE && size / entry.compressed_size().max(1) > MAX_RATIO {
+        return Err(format!(
+            "entry \"{}\" inflates {} bytes to {size}, more than {MAX_RATIO} times",
+            escaped(entry.name()),
+            entry.compressed_size()
+        ));
+    }
+    Ok(())
 }
 
 /// Writes one checked entry, at most its declared size.

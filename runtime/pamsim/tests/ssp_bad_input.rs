@@ -476,11 +476,12 @@ fn what_pamsim_cannot_honour_is_refused_with_the_element_named() {
 }
 
 /// SSP's packaging allows compression methods 0 (store) and 8 (deflate) only, and no
-/// encryption, for every entry; and an SSP is held to the bounds of an FMU archive. Each such
-/// package is refused when it is opened, with the entry and the rule named, whether the SSD refers
-/// to the entry or not: a PPMd entry (98) would make the zip crate take up to 256 MiB before a
-/// byte is read, and a bomb or an entry whose header declares too few bytes would be inflated into
-/// memory. Through `pamsim run` each exits with 2 and one line, leaving nothing behind.
+/// encryption, for every entry; and each entry is held to the bounds of an FMU archive on one
+/// entry (its size, its ratio). Each such package is refused when it is opened, with the entry
+/// and the rule named, whether the SSD refers to the entry or not: a PPMd entry (98) would make
+/// the zip crate take up to 256 MiB before a byte is read, and a bomb or an entry whose header
+/// declares too few bytes would be inflated into memory. Through `pamsim run` each exits with 2
+/// and one line, leaving nothing behind.
 #[test]
 fn zip_methods_ssp_does_not_allow_encryption_bombs_and_lying_sizes_are_refused() {
     let entries = valid_entries();
@@ -522,6 +523,17 @@ fn zip_methods_ssp_does_not_allow_encryption_bombs_and_lying_sizes_are_refused()
         category: "bomb",
         bytes: zip_bytes(&bomb),
         expect: Some(format!("more than {} times", fmi_cosim::archive::MAX_RATIO)),
+    });
+    let mut huge = bytes.clone();
+    common::declare_size(&mut huge, fmu, 0xF000_0000);
+    cases.push(Case {
+        category: "declared size",
+        bytes: huge,
+        expect: Some(format!(
+            "{fmu_name}\" declares {} bytes, more than {}",
+            0xF000_0000u32,
+            fmi_cosim::archive::MAX_TOTAL_SIZE
+        )),
     });
     let mut lying = bytes.clone();
     common::declare_size(&mut lying, ssd, 100);

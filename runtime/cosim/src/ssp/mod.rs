@@ -35,8 +35,9 @@
 //! connections, `ssv:Enumeration` and `ssv:Binary` values, unknown SSD elements) is refused with
 //! a one-line [`SspProblem`] naming the file and the element. An archive is checked whole when
 //! it is opened, before any entry is inflated: SSP's packaging rules (every entry stored or
-//! deflated, none encrypted) and the bounds of an FMU archive ([`crate::archive`]: entries,
-//! sizes, ratio); an entry read later is cut one byte past the size it declares and refused.
+//! deflated, none encrypted) and the bounds of an FMU archive ([`crate::archive`]: the number
+//! of entries, and the size and ratio of each); an entry read later is cut one byte past the size
+//! it declares and refused.
 //! Geometry, graphical elements,
 //! `ssd:Enumerations` and annotations of other tools carry no simulation meaning and are skipped.
 //!
@@ -156,8 +157,8 @@ pub enum SspProblem {
         reason: String,
     },
     /// An archive that breaks SSP's packaging rules (a compression method other than 0 or 8,
-    /// encryption) or the bounds an FMU archive is held to (entries, sizes, ratio, an entry that
-    /// inflates past the size it declares).
+    /// encryption) or the bounds an FMU archive is held to (the number of entries, the size and
+    /// ratio of one, an entry that inflates past the size it declares).
     Refused(String),
     /// No value for a setting of the run (the step or the stop time).
     Experiment(String),

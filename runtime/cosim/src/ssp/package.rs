@@ -57,17 +57,18 @@ impl Package {
     }
 
     /// Every entry of `archive`, referred to or not, under SSP's packaging rules (method 0 or 8,
-    /// no encryption) and the bounds of an FMU archive (count, sizes and ratio), before a byte
-    /// of any of them is inflated.
+    /// no encryption) and the bounds of an FMU archive on its entry count and on one entry (size
+    /// and ratio), before a byte of any of them is inflated. Their total is not bounded: the
+    /// reader inflates only the entries the SSD refers to, one at a time, and each FMU among them
+    /// is extracted under the loader's own bound on its total.
     fn check_entries(archive: &mut zip::ZipArchive<File>) -> Result<(), SspProblem> {
         archive::entry_count(archive.len()).map_err(SspProblem::Refused)?;
-        let mut sizes = archive::Sizes::default();
         for index in 0..archive.len() {
             let entry = archive
                 .by_index_raw(index)
                 .map_err(|e| SspProblem::NotZip(one_line(&e.to_string())))?;
             archive::zip_rules(&entry, "SSP").map_err(SspProblem::Refused)?;
-            sizes.admit(&entry).map_err(SspProblem::Refused)?;
+            archive::one_entry(&entry).map_err(SspProblem::Refused)?;
         }
         Ok(())
     }
