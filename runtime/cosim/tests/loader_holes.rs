@@ -21,8 +21,8 @@ use fmi_cosim::record::NoRecorder;
 use fmi_cosim::scenario::Scenario;
 
 use common::{
-    DECAY_XML, DECAY3_XML, FLAGS, METHOD, decay_library, decay_library_with, decay3_library_with,
-    declare_size, patch_entry, records, write_zip,
+    DECAY_XML, DECAY3_XML, METHOD, decay_library, decay_library_with, decay3_library_with,
+    declare_size, mark_encrypted, patch_entry, records, write_zip,
 };
 
 /// `refused` names the inflation ratio, and nothing was written into `dest`.
@@ -453,8 +453,10 @@ fn compression_methods_fmi_does_not_allow_and_encryption_are_refused_before_a_by
             "method {method}: nothing written"
         );
     }
-    let flags = u16::from_le_bytes([bytes[records(&bytes, b"PK\x01\x02")[1] + FLAGS.1], 0]);
-    let path = patched("encrypted.fmu", FLAGS, flags | 1);
+    let mut b = bytes.clone();
+    mark_encrypted(&mut b, 1);
+    let path = dir.path().join("encrypted.fmu");
+    std::fs::write(&path, b).unwrap();
     let message = refusal(&path);
     assert!(
         message.contains("Decay.so\" is encrypted, which FMI does not allow"),

@@ -499,20 +499,23 @@ fn zip_methods_ssp_does_not_allow_encryption_bombs_and_lying_sizes_are_refused()
         b
     };
     let mut cases = Vec::new();
-    let rule = "SSP allows only methods 0 (store) and 8 (deflate)";
     for (index, name) in [(ssd, "SystemStructure.ssd"), (fmu, fmu_name.as_str())] {
         for method in [9u16, 12, 14, 93, 98] {
             cases.push(Case {
                 category: "compression method",
                 bytes: patched(index, common::METHOD, &method.to_le_bytes()),
-                expect: Some(format!("{name}\" is compressed with ")),
+                expect: Some(format!(
+                    "{name}\" is compressed with {}: SSP allows only methods 0 (store) and 8 \
+                     (deflate)",
+                    zip::CompressionMethod::name_from_u16(method)
+                )),
             });
         }
-        let central = common::records(&bytes, b"PK\x01\x02")[index];
-        let flags = u16::from_le_bytes([bytes[central + common::FLAGS.1], 0]);
+        let mut encrypted = bytes.clone();
+        common::mark_encrypted(&mut encrypted, index);
         cases.push(Case {
             category: "encryption",
-            bytes: patched(index, common::FLAGS, &(flags | 1).to_le_bytes()),
+            bytes: encrypted,
             expect: Some(format!("{name}\" is encrypted, which SSP does not allow")),
         });
     }
@@ -524,14 +527,15 @@ fn zip_methods_ssp_does_not_allow_encryption_bombs_and_lying_sizes_are_refused()
         bytes: zip_bytes(&bomb),
         expect: Some(format!("more than {} times", fmi_cosim::archive::MAX_RATIO)),
     });
+    // One byte past the most an FMU archive may hold once extracted.
+    let past = fmi_cosim::archive::MAX_TOTAL_SIZE + 1;
     let mut huge = bytes.clone();
-    common::declare_size(&mut huge, fmu, 0xF000_0000);
+    common::declare_size(&mut huge, fmu, u32::try_from(past).unwrap());
     cases.push(Case {
         category: "declared size",
         bytes: huge,
         expect: Some(format!(
-            "{fmu_name}\" declares {} bytes, more than {}",
-            0xF000_0000u32,
+            "{fmu_name}\" declares {past} bytes, more than {}",
             fmi_cosim::archive::MAX_TOTAL_SIZE
         )),
     });
@@ -549,14 +553,6 @@ fn zip_methods_ssp_does_not_allow_encryption_bombs_and_lying_sizes_are_refused()
         std::fs::write(&path, &case.bytes).unwrap();
         if let Err(why) = library_refuses(&path, case) {
             failures.push(format!("{} #{n}: {why}", case.category));
-        }
-        if case.category == "compression method" {
-            let message = ssp::open(&path, ssp::Options::default())
-                .err()
-                .map(|e| e.to_string());
-            if !message.as_deref().is_some_and(|m| m.contains(rule)) {
-                failures.push(format!("{} #{n}: no rule in {message:?}", case.category));
-            }
         }
         if let Err(why) = command_refuses(dir.path(), &path) {
             failures.push(format!("{} #{n} (command): {why}", case.category));

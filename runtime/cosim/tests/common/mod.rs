@@ -170,6 +170,13 @@ pub fn declare_size(bytes: &mut [u8], index: usize, value: u32) {
     patch_entry(bytes, index, SIZE, &value.to_le_bytes());
 }
 
+/// Sets the encryption flag of entry `index`, in both its headers, keeping its other flags.
+pub fn mark_encrypted(bytes: &mut [u8], index: usize) {
+    let central = records(bytes, b"PK\x01\x02")[index] + FLAGS.1;
+    let flags = u16::from_le_bytes([bytes[central], bytes[central + 1]]);
+    patch_entry(bytes, index, FLAGS, &(flags | 1).to_le_bytes());
+}
+
 /// `Decay.fmu` in `dir` with the model description `xml` and the library at `binary_path`
 /// inside the archive (normally `binaries/linux64/Decay.so`).
 pub fn decay_fmu_with(
