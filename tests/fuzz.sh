@@ -9,6 +9,8 @@
 #                                       executions instead (and after FUZZ_SECONDS if also set)
 #   bash tests/fuzz.sh --build-only     builds the targets, runs none (the test command builds them
 #                                       beside the fmpy suite)
+#   FUZZ_TIMEOUT=300 ...                libFuzzer's -timeout, wall seconds per input (default 10):
+#                                       raise it for a long run beside other work (README)
 # Needs the packed FMUs (target/fmu); packs them when they are missing.
 set -euo pipefail
 
@@ -25,6 +27,12 @@ else
     SECONDS_PER_TARGET="${FUZZ_SECONDS:-20}"
     LIMITS=(-max_total_time="$SECONDS_PER_TARGET")
     LIMIT_TEXT="for $SECONDS_PER_TARGET s"
+fi
+# Wall seconds one input may take before libFuzzer calls it a hang.
+TIMEOUT="${FUZZ_TIMEOUT:-10}"
+if ! [[ "$TIMEOUT" =~ ^[1-9][0-9]*$ ]]; then
+    echo "fuzz: FUZZ_TIMEOUT=$TIMEOUT is not a whole number of seconds" >&2
+    exit 2
 fi
 [ "$SECONDS_PER_TARGET" = 0 ] || [ -z "${FUZZ_RUNS:-}" ] || LIMIT_TEXT="$LIMIT_TEXT or $SECONDS_PER_TARGET s"
 build_only=0
@@ -76,7 +84,7 @@ fuzz_one() {
         *) dict=("-dict=$DIR/dict/$t.dict") ;;
     esac
     if cargo +nightly fuzz run "${FLAGS[@]}" "$t" "$DIR/run/$t" "$DIR/corpus/$t" -- \
-        "${LIMITS[@]}" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+        "${LIMITS[@]}" -timeout="$TIMEOUT" -rss_limit_mb=2048 -print_final_stats=1 \
         "${dict[@]}" >"$log" 2>&1; then
         # The last status line: executions, coverage (cov: edges, ft: features), corpus.
         sed -n 's/^#\([0-9]*\)[[:space:]]*DONE[[:space:]]*/\1 runs, /p' "$log" | sed "s/^/fuzz: $t: /"
