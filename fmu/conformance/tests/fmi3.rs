@@ -428,7 +428,7 @@ fn bad_arguments_are_refused_with_a_message_and_change_nothing() {
                 (
                     "wrong type",
                     (api.get_int32)(c, &output.vr, 1, &mut i, 1),
-                    "not a Int32 variable",
+                    "not an Int32 variable",
                 ),
                 (
                     "type without variables",

@@ -405,8 +405,10 @@ impl<M: Model> Instance<M> {
     pub(crate) fn bad_reference(&self, vr: u32, ty: &str) -> Failure {
         Failure::Refused(match M::INFO.variables.get(vr as usize) {
             Some(var) => {
+                // "an Integer", "an Int32"; "a Real", "a UInt8".
+                let article = if ty.starts_with("Int") { "an" } else { "a" };
                 format!(
-                    "value reference {vr} is {} {}, not a {ty} variable",
+                    "value reference {vr} is {} {}, not {article} {ty} variable",
                     self.type_name(var.ty),
                     var.name
                 )
@@ -532,36 +534,79 @@ impl<M: Model> Instance<M> {
         ))
     }
 
+    /// Checks that each of `vrs` is a variable of type `ty`, or is `extra` (FMI 3.0's `time`),
+    /// before a get computes anything: a refused get leaves the instance as it was, down to the
+    /// outputs it has not computed yet, so its serialized state is unchanged too.
+    #[inline(always)]
+    fn check_references(&self, vrs: &[u32], ty: Type, extra: Option<u32>) -> CallResult {
+        for &vr in vrs {
+            if Some(vr) != extra {
+                self.variable(vr, ty)?;
+            }
+        }
+        Ok(())
+    }
+
     pub(crate) fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
+        self.get_reals_or_time(vrs, out, None)
+    }
+
+    /// [`Self::get_reals`], where the value reference `time` (if any) reads the instance's time.
+    #[inline(always)]
+    pub(crate) fn get_reals_or_time(
+        &mut self,
+        vrs: &[u32],
+        out: &mut [f64],
+        time: Option<u32>,
+    ) -> CallResult {
+        self.check_references(vrs, Type::Real, time)?;
         self.refresh()?;
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            let var = self.variable(*vr, Type::Real)?;
+            if Some(*vr) == time {
+                *slot = self.time;
+                continue;
+            }
             let x = self.values.real(*vr);
             if !x.is_finite() {
-                // Left by a model that failed (the error state): inspected, not handed out.
-                return refuse(format!(
-                    "{} = {x} is not finite: the model failed",
-                    var.name
-                ));
+                // Left by a model that failed (the error state), or held by a state restored from
+                // foreign bytes: inspected, not handed out, and the instance does not go on.
+                return Err(self.not_finite(*vr));
             }
             *slot = x;
         }
         Ok(())
     }
 
+    /// Why a get failed on the value of `vr`, which is not finite. After the refresh, so a model
+    /// failure: the instance is (or stays) in the error state.
+    #[cold]
+    #[inline(never)]
+    fn not_finite(&self, vr: u32) -> Failure {
+        let name = M::INFO.variables.get(vr as usize).map_or("?", |v| v.name);
+        let why = if self.phase == Phase::Error {
+            "the model failed"
+        } else {
+            "the instance cannot go on from it"
+        };
+        Failure::Model(format!(
+            "{name} = {} is not finite: {why}",
+            self.values.real(vr)
+        ))
+    }
+
     pub(crate) fn get_integers(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
+        self.check_references(vrs, Type::Integer, None)?;
         self.refresh()?;
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            self.variable(*vr, Type::Integer)?;
             *slot = self.values.integer(*vr);
         }
         Ok(())
     }
 
     pub(crate) fn get_booleans(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
+        self.check_references(vrs, Type::Boolean, None)?;
         self.refresh()?;
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            self.variable(*vr, Type::Boolean)?;
             *slot = i32::from(self.values.boolean(*vr));
         }
         Ok(())
@@ -573,9 +618,9 @@ impl<M: Model> Instance<M> {
         vrs: &[u32],
         out: &mut [*const std::ffi::c_char],
     ) -> CallResult {
+        self.check_references(vrs, Type::String, None)?;
         self.refresh()?;
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            self.variable(*vr, Type::String)?;
             *slot = self.values.strings[*vr as usize].as_ptr();
         }
         Ok(())

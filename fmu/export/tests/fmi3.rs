@@ -409,6 +409,50 @@ fn values_types_and_counts_are_checked_with_the_variable_named() {
 }
 
 #[test]
+fn a_refused_get_computes_nothing_so_the_serialized_state_is_unchanged() {
+    // As in FMI 2.0 (state_machine.rs), with `time` among the value references: the whole list
+    // is checked before x is computed from x0.
+    let f = Fmu3::new(false);
+    assert_eq!(f.enter(0.0, None), OK);
+    assert_eq!(f.set(X0, 3.0), OK);
+    let bytes = || {
+        let mut s: sys::fmi3FMUState = null_mut();
+        let mut size = 0;
+        // SAFETY: f.c is live; `s` points to a null local, so a new state is made, serialized
+        // into `blob` (`size` writable bytes) and freed.
+        unsafe {
+            assert_eq!(b::get_fmu_state::<Decay>(f.c, &mut s), OK);
+            assert_eq!(b::serialized_fmu_state_size::<Decay>(f.c, s, &mut size), OK);
+            let mut blob = vec![0u8; size];
+            assert_eq!(
+                b::serialize_fmu_state::<Decay>(f.c, s, blob.as_mut_ptr(), size),
+                OK
+            );
+            assert_eq!(b::free_fmu_state::<Decay>(f.c, &mut s), OK);
+            blob
+        }
+    };
+    let before = bytes();
+    let time_vr = INFO.variables.len() as u32;
+    let mut x = [f64::NAN; 3];
+    let refused = [X, time_vr, 99];
+    // SAFETY: f.c is live; both arrays hold the 3 elements passed.
+    let status = unsafe { b::get_float64::<Decay>(f.c, refused.as_ptr(), 3, x.as_mut_ptr(), 3) };
+    assert_eq!(status, ERROR);
+    f.logged("unknown Float64 value reference 99");
+    assert_eq!(
+        bytes(),
+        before,
+        "a refused fmi3GetFloat64 changed the state"
+    );
+    let answered = [time_vr, X];
+    // SAFETY: as above, 2 elements.
+    let status = unsafe { b::get_float64::<Decay>(f.c, answered.as_ptr(), 2, x.as_mut_ptr(), 2) };
+    assert_eq!((status, x[0], x[1]), (OK, 0.0, 3.0), "time, then x = x0");
+    assert_ne!(bytes(), before, "an answered get computes x");
+}
+
+#[test]
 fn states_round_trip_and_corrupted_ones_are_refused() {
     let f = Fmu3::initialized(false);
     assert_eq!(f.step(0.0, 0.1), OK);

@@ -305,6 +305,56 @@ fn a_panic_is_contained_and_the_instance_refuses_later_calls() {
     assert_eq!(f.step(0.0, 0.1), ERROR);
 }
 
+/// The serialized bytes of the instance as it is now.
+fn state_bytes(f: &Fmu) -> Vec<u8> {
+    let s = f.get_state();
+    let blob = f.serialize(s);
+    f.free_state(s);
+    blob
+}
+
+#[test]
+fn a_refused_get_computes_nothing_so_the_serialized_state_is_unchanged() {
+    // In Initialization Mode, x follows x0 when the outputs are next computed, which a get does
+    // first. A get the layer refuses must refuse before that: a refused call changes nothing,
+    // down to the bytes of the serialized state.
+    let f = Fmu::new();
+    assert_eq!(f.enter(), OK);
+    assert_eq!(f.set(X0, 3.0), OK);
+    let before = state_bytes(&f);
+    let mut x = [0.0; 2];
+    for (vrs, refusal) in [
+        ([X, 99], "unknown Real value reference 99"),
+        (
+            [X, MODE],
+            "value reference 4 is Integer mode, not a Real variable",
+        ),
+    ] {
+        // SAFETY: a live fixture instance; both arrays hold the 2 elements passed.
+        let status = unsafe { b::get_real::<Decay>(f.0, vrs.as_ptr(), 2, x.as_mut_ptr()) };
+        assert_eq!(status, ERROR, "{vrs:?}");
+        assert_logged(refusal);
+        assert_eq!(
+            state_bytes(&f),
+            before,
+            "fmi2GetReal {vrs:?} refused, yet changed the state"
+        );
+    }
+    let mut n = [0; 2];
+    // SAFETY: as above.
+    let status = unsafe { b::get_integer::<Decay>(f.0, [MODE, X].as_ptr(), 2, n.as_mut_ptr()) };
+    assert_eq!(status, ERROR);
+    assert_logged("value reference 1 is Real x, not an Integer variable");
+    assert_eq!(
+        state_bytes(&f),
+        before,
+        "fmi2GetInteger refused, yet changed the state"
+    );
+    // The check above can fail: a get that is answered computes x, and the bytes change.
+    assert_eq!(f.get(X), Ok(3.0));
+    assert_ne!(state_bytes(&f), before);
+}
+
 #[test]
 fn fmu_states_reproduce_a_trajectory_bit_for_bit() {
     let f = Fmu::initialized();

@@ -164,14 +164,15 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 }
 
 impl Run<'_> {
-    /// The serialized state of the instance after its outputs are refreshed (a refresh is not a
-    /// change), or `None` where the FMU gives no state (the fatal state).
+    /// The serialized state of the instance as it is, or `None` where the FMU gives no state (the
+    /// fatal state). Taking it computes nothing: the instance meets the next call with its outputs
+    /// as stale as the sequence left them, as under any master, and a refused call, which
+    /// computes nothing either, must leave these bytes as they were.
     fn fingerprint(&self) -> Option<Vec<u8>> {
         let a = &self.h.api;
         let mut s: sys::fmi2FMUstate = null_mut();
-        // SAFETY: `c` is live; a zero-length get reads no pointer; `s` is a writable slot.
+        // SAFETY: `c` is live; `s` is a writable slot.
         unsafe {
-            (a.get_real)(self.c, null(), 0, null_mut());
             if (a.get_fmu_state)(self.c, &mut s) != OK {
                 return None;
             }

@@ -157,14 +157,13 @@ struct Run3<'h> {
 }
 
 impl Run3<'_> {
-    /// The serialized state of the instance after its outputs are refreshed, or `None` where the
-    /// FMU gives no state.
+    /// The serialized state of the instance as it is, or `None` where the FMU gives no state
+    /// (see [`crate::fmu`]: taking it computes nothing).
     fn fingerprint(&self) -> Option<Vec<u8>> {
         let a = &self.h.api;
         let mut s: sys3::fmi3FMUState = null_mut();
-        // SAFETY: `c` is live; a zero-length get reads no pointer; `s` is a writable slot.
+        // SAFETY: `c` is live; `s` is a writable slot.
         unsafe {
-            (a.get_float64)(self.c, null(), 0, null_mut(), 0);
             if (a.get_fmu_state)(self.c, &mut s) != OK3 {
                 self.capture.take();
                 return None;

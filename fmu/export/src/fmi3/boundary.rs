@@ -407,19 +407,8 @@ pub unsafe fn get_float64<M: Model>(
             inst.check_get(n_vr)?;
             let vrs = slice(vr, n_vr, "valueReferences")?;
             let out = slice_mut(value, n_values, "values")?;
-            let time = time_vr(M::INFO);
-            if !vrs.contains(&time) {
-                return inst.inner.get_reals(vrs, out);
-            }
-            for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
-                if *vr == time {
-                    *slot = inst.inner.time();
-                } else {
-                    inst.inner
-                        .get_reals(std::slice::from_ref(vr), std::slice::from_mut(slot))?;
-                }
-            }
-            Ok(())
+            inst.inner
+                .get_reals_or_time(vrs, out, Some(time_vr(M::INFO)))
         })
     }
 }
