@@ -19,8 +19,8 @@
 //! makes at a step, counted from the system ([`System::calls_per_step`]) and, for fmpy, by the
 //! script at run time. The master's own overhead is timed on a loop of two instances of the C
 //! test FMU `Decay` (see [`build_decay`]), whose model costs next to nothing, through pamsim
-//! and through fmpy. `--instructions` counts instructions per step under callgrind
-//! ([`instructions_per_step`]).
+//! and through fmpy. `--instructions` counts instructions per step, under callgrind split by
+//! where they run ([`instructions_per_step`]).
 //!
 //! The sweep's parallel scaling ([`scaling`]) runs a sweep file's loops on one thread, on every
 //! core and as one one-thread copy per core, one run of each kind per round.
@@ -46,7 +46,9 @@ use fmi_cosim::master::{System, load_fmus};
 use fmi_cosim::record::{CsvRecorder, MemoryRecorder, NoRecorder};
 use fmi_cosim::scenario::{Scenario, Value};
 
+pub mod instructions;
 pub mod scaling;
+pub use instructions::instructions_per_step;
 pub use scaling::{Scaling, SweepOptions};
 
 /// Model time of a full benchmark run \[s\] (200 000 steps).
@@ -1396,7 +1398,7 @@ pub fn table(report: &Report) -> String {
         let _ = writeln!(s, "\nNo {MASTER_LOOP} (master overhead): {reason}.");
     }
     if let Some(i) = &report.instructions {
-        let _ = writeln!(s, "\nInstructions per step: {i}.");
+        let _ = writeln!(s, "\nInstructions per step: {i}");
     }
     if let Ok(sc) = &report.sweep {
         scaling_table(&mut s, sc);
@@ -1611,113 +1613,4 @@ pub fn workspace_root() -> Option<PathBuf> {
             .ok()
             .and_then(|exe| exe.ancestors().find(|d| is_root(d)).map(Path::to_path_buf))
     })
-}
-
-/// Model times \[s\] of the two short runs whose instruction counts are subtracted: start-up
-/// (loading, instantiation, the LMI synthesis) is the same in both and cancels.
-const INSTRUCTION_RUNS: [f64; 2] = [1.0, 2.0];
-
-/// Instructions per step of the built-in NDOTS scenario through pamsim (`pamsim run --stop T`
-/// of the executable `pamsim`, FMUs from `fmu_dir`), as a sentence: the count of a run of
-/// `INSTRUCTION_RUNS[1]` minus that of `INSTRUCTION_RUNS[0]`, divided by the steps
-/// between. Counted by `perf stat -e instructions` where the machine's counters work, else by
-/// `valgrind --tool=callgrind` when it is on PATH (some 50 times slower than a native run);
-/// otherwise the sentence says neither is available.
-pub fn instructions_per_step(pamsim: &Path, fmu_dir: &Path) -> String {
-    let steps = ((INSTRUCTION_RUNS[1] - INSTRUCTION_RUNS[0]) / STEP).round();
-    let count = |tool: Counter| -> Result<Vec<f64>, String> {
-        INSTRUCTION_RUNS
-            .iter()
-            .map(|stop| count_instructions(tool, pamsim, fmu_dir, *stop))
-            .collect()
-    };
-    let mut why = Vec::new();
-    for tool in [Counter::Perf, Counter::Callgrind] {
-        match count(tool) {
-            Ok(c) => {
-                return format!(
-                    "{:.0} (NDOTS through pamsim, {} of {} s minus {} s, / {steps} steps)",
-                    (c[1] - c[0]) / steps,
-                    tool.name(),
-                    INSTRUCTION_RUNS[1],
-                    INSTRUCTION_RUNS[0]
-                );
-            }
-            Err(e) => why.push(format!("{}: {e}", tool.name())),
-        }
-    }
-    format!("unavailable ({})", why.join("; "))
-}
-
-/// How instructions are counted.
-#[derive(Debug, Clone, Copy)]
-enum Counter {
-    Perf,
-    Callgrind,
-}
-
-impl Counter {
-    fn name(self) -> &'static str {
-        match self {
-            Counter::Perf => "perf stat",
-            Counter::Callgrind => "callgrind",
-        }
-    }
-}
-
-/// Instructions of one `pamsim run --stop stop` under `tool`.
-fn count_instructions(
-    tool: Counter,
-    pamsim: &Path,
-    fmu_dir: &Path,
-    stop: f64,
-) -> Result<f64, String> {
-    let scratch = tempfile::tempdir().map_err(|e| e.to_string())?;
-    // The run starts in the scratch folder (callgrind writes there): an absolute FMU folder.
-    let fmu_dir =
-        std::path::absolute(fmu_dir).map_err(|e| format!("{}: {e}", fmu_dir.display()))?;
-    let mut command = match tool {
-        Counter::Perf => {
-            let mut c = std::process::Command::new("perf");
-            c.args(["stat", "-x,", "-e", "instructions", "--"]);
-            c
-        }
-        Counter::Callgrind => {
-            let mut c = std::process::Command::new("valgrind");
-            c.arg("--tool=callgrind").arg(format!(
-                "--callgrind-out-file={}",
-                scratch.path().join("callgrind.out").display()
-            ));
-            c
-        }
-    };
-    let output = command
-        .arg(pamsim)
-        .arg("run")
-        .arg("--fmu-dir")
-        .arg(fmu_dir)
-        .arg("--stop")
-        .arg(stop.to_string())
-        .current_dir(scratch.path())
-        .output()
-        .map_err(|e| format!("cannot start: {e}"))?;
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    if !output.status.success() {
-        let last = stderr.lines().rev().find(|l| !l.trim().is_empty());
-        return Err(format!("{}: {}", output.status, last.unwrap_or("")));
-    }
-    let parsed = match tool {
-        // CSV: value,unit,event,...; "<not supported>" where the counters do not work.
-        Counter::Perf => stderr
-            .lines()
-            .find(|l| l.contains("instructions"))
-            .and_then(|l| l.split(',').next())
-            .and_then(|v| v.trim().parse::<f64>().ok()),
-        // "==pid== Collected : N"
-        Counter::Callgrind => stderr
-            .lines()
-            .find_map(|l| l.split_once("Collected :"))
-            .and_then(|(_, v)| v.trim().parse::<f64>().ok()),
-    };
-    parsed.ok_or_else(|| "no instruction count in its output".to_owned())
 }

@@ -111,7 +111,8 @@ run time; the row is skipped, saying why, without the checkout or cc) through pa
 Prints medians, ns per step and per FMI call (get, set, doStep), ratios and PASS or MISS per
 target: pamsim/direct <= 1.3 for each controller, fmpy/pamsim >= 50 (both on the stepping,
 setup excluded), 20 s with CSV < 0.1 s, synthesis < 50 ms. --instructions adds instructions per step of NDOTS through
-pamsim (perf stat, else valgrind --tool=callgrind: a 2 s run minus a 1 s run, / steps). The
+pamsim, FMI 2.0 and 3.0 (perf stat, else valgrind --tool=callgrind: a 2 s run minus a 1 s run, /
+steps; callgrind's split into FMU boundary, model math, master and the fmi crate). The
 sweep's scaling runs examples/sweep.toml (--sweep FILE), cut to --sweep-samples, on 1 thread, on
 every core and as one 1-thread copy per core at once (the machine's own efficiency), and every
 loop for one step (the setup): parallel efficiency >= 95 %, setup < 5 % of a sample; every run
@@ -213,8 +214,8 @@ struct BenchArgs {
     /// Folder with the five FMI 3.0 FMUs timed beside them (default: target/fmu3).
     #[arg(long, value_name = "DIR")]
     fmu3_dir: Option<PathBuf>,
-    /// Also count instructions per step of NDOTS through pamsim (perf stat, else callgrind:
-    /// some seconds more).
+    /// Also count instructions per step of NDOTS through pamsim (perf stat, else callgrind, split
+    /// by where they run: some seconds more).
     #[arg(long)]
     instructions: bool,
     /// Do not time the sweep's parallel scaling.
@@ -440,7 +441,13 @@ fn bench_command(args: BenchArgs) -> ExitCode {
         if instructions {
             let _ = writeln!(std::io::stderr(), "bench: counting instructions");
             report.instructions = Some(match std::env::current_exe() {
-                Ok(exe) => bench::instructions_per_step(&exe, &options.fmu_dir),
+                Ok(exe) => {
+                    let mut ways = vec![("NDOTS, FMI 2.0", options.fmu_dir.as_path())];
+                    if let Some(dir) = &options.fmu3_dir {
+                        ways.push(("NDOTS, FMI 3.0", dir.as_path()));
+                    }
+                    bench::instructions_per_step(&exe, &ways)
+                }
                 Err(e) => format!("unavailable (no path to pamsim: {e})"),
             });
         }

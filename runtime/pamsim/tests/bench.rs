@@ -201,6 +201,43 @@ fn command_prints_the_table() {
     }
     assert!(out.stdout.contains("agree on every loop"), "{}", out.stdout);
     assert!(!out.stdout.contains("| fmpy |"), "{}", out.stdout);
+    instructions_add_up(&out.stdout);
+}
+
+/// Where callgrind counted, each loop's parts add up to its count per step (each rounded, so
+/// within 3 of it), for FMI 2.0 and FMI 3.0, and FMI 3.0 crosses more boundary: its Event Mode
+/// adds calls.
+fn instructions_add_up(table: &str) {
+    if !table.contains("Instructions per step: callgrind") {
+        return;
+    }
+    let row = |label: &str| -> Vec<f64> {
+        let line = table
+            .lines()
+            .find(|l| l.starts_with(&format!("| {label} |")))
+            .unwrap_or_else(|| panic!("no {label} row in\n{table}"));
+        line.split('|')
+            .skip(2)
+            .filter(|c| !c.trim().is_empty())
+            .map(|c| c.trim().parse().expect("a count"))
+            .collect()
+    };
+    let (fmi2, fmi3) = (row("NDOTS, FMI 2.0"), row("NDOTS, FMI 3.0"));
+    for counts in [&fmi2, &fmi3] {
+        assert_eq!(counts.len(), 6, "{counts:?}");
+        let parts: f64 = counts[1..].iter().sum();
+        assert!((parts - counts[0]).abs() <= 3.0, "{counts:?}");
+        assert!(
+            counts[1] > 0.0 && counts[2] > 0.0 && counts[3] > 0.0,
+            "{counts:?}"
+        );
+    }
+    assert!(
+        fmi3[1] > fmi2[1],
+        "boundary {} against {}",
+        fmi3[1],
+        fmi2[1]
+    );
 }
 
 #[test]
