@@ -26,8 +26,9 @@
 //! The same binary exports FMI 3.0 co-simulation over the same model (the `fmi3` module,
 //! [`model_description3`]).
 //!
-//! A call that is refused for its arguments or its timing changes nothing, so the instance stays
-//! usable; a failure of the model itself (an infeasible synthesis, an error in a step) moves the
+//! A call that is refused for its arguments or its timing changes nothing, down to the bytes of
+//! the instance's serialized state (a get checks every value reference it names before it
+//! computes the outputs), so the instance stays usable; a failure of the model itself (an infeasible synthesis, an error in a step) moves the
 //! instance to the error state, from which `fmi2Reset`, `fmi2SetFMUstate` or `fmi2FreeInstance`
 //! lead out.
 //!
