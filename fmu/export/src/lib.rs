@@ -63,6 +63,7 @@ pub mod __private {
     pub use crate::fmi3::boundary as fmi3;
     pub use crate::instance::Mask;
     pub use crate::logger::Callback3;
+    pub use crate::state::payload_checksum;
     pub use fmi_sys::fmi2 as sys;
     pub use fmi_sys::fmi3 as sys3;
 }

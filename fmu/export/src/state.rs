@@ -71,6 +71,12 @@ pub(crate) fn fnv1a(bytes: &[u8], seed: u64) -> u64 {
 
 pub(crate) const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 
+/// The checksum a serialized state ends with, over its payload (the bytes between the header and
+/// the checksum). Also for tests and fuzzers that change a state's bytes and keep it well framed.
+pub fn payload_checksum(payload: &[u8]) -> u64 {
+    fnv1a(payload, FNV_OFFSET)
+}
+
 /// Appends fields to a serialized state.
 #[derive(Debug, Default)]
 pub struct StateWriter {
@@ -118,7 +124,7 @@ impl StateWriter {
         out.extend_from_slice(&interface_hash.to_le_bytes());
         out.extend_from_slice(&(self.buf.len() as u64).to_le_bytes());
         out.extend_from_slice(&self.buf);
-        out.extend_from_slice(&fnv1a(&self.buf, FNV_OFFSET).to_le_bytes());
+        out.extend_from_slice(&payload_checksum(&self.buf).to_le_bytes());
         out
     }
 }
@@ -163,7 +169,7 @@ impl<'a> StateReader<'a> {
         }
         let payload = &blob[HEADER_LEN..needed - TRAILER_LEN];
         let sum = u64::from_le_bytes(blob[needed - TRAILER_LEN..].try_into().expect("8 bytes"));
-        if sum != fnv1a(payload, FNV_OFFSET) {
+        if sum != payload_checksum(payload) {
             return Err(StateError::Checksum);
         }
         Ok(StateReader { rest: payload })

@@ -158,11 +158,6 @@ pub(crate) fn phase_of(blob: &[u8]) -> Option<u64> {
     blob.get(PHASE_AT..PHASE_AT + 8).map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
 }
 
-/// 64-bit FNV-1a with the offset basis, the checksum behind a serialized state's payload.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
-}
-
 impl Run<'_> {
     /// The serialized state of the instance as it is, or `None` where the FMU gives no state (the
     /// fatal state). Taking it computes nothing: the instance meets the next call with its outputs
@@ -546,7 +541,7 @@ pub(crate) fn fuzzed_state(own: impl FnOnce() -> Option<Vec<u8>>, b: &mut Bytes)
     let mut blob = own[..20].to_vec();
     blob.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     blob.extend_from_slice(&payload);
-    blob.extend_from_slice(&fnv1a(&payload).to_le_bytes());
+    blob.extend_from_slice(&fmi2_export::__private::payload_checksum(&payload).to_le_bytes());
     blob
 }
 

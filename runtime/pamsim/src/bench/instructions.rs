@@ -34,7 +34,7 @@ pub enum Part {
 }
 
 impl Part {
-    /// Every part, in the order of the table's columns.
+    /// Every part, in the order of the table's columns and of their declaration (`as usize`).
     pub const ALL: [Part; 5] = [
         Part::Boundary,
         Part::Model,
@@ -152,8 +152,7 @@ pub fn callgrind_parts(text: &str, pamsim: &str) -> Result<[f64; 5], String> {
         let count: f64 = count
             .parse()
             .map_err(|_| format!("cost line \"{line}\": count \"{count}\""))?;
-        let part = Part::of(&object, &function, pamsim);
-        parts[Part::ALL.iter().position(|p| *p == part).unwrap_or(4)] += count;
+        parts[Part::of(&object, &function, pamsim) as usize] += count;
     }
     if !events_ok {
         return Err("no events: line".into());
@@ -390,5 +389,7 @@ fn=(8) _dl_runtime_resolve
             Part::FmiCrate
         );
         assert_eq!(Part::of(o, "main", "other-name"), Part::Other);
+        let in_order = Part::ALL.iter().enumerate().all(|(i, p)| *p as usize == i);
+        assert!(in_order, "a part's column is its declaration's place");
     }
 }
