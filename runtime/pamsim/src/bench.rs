@@ -18,9 +18,12 @@
 //! Per step, the table also divides the stepping by the FMI calls (get, set, doStep) the master
 //! makes at a step, counted from the system ([`System::calls_per_step`]) and, for fmpy, by the
 //! script at run time. The master's own overhead is timed on a loop of two instances of the C
-//! test FMU `Decay` (see [`build_decay`]), whose model costs next to nothing, through pamsim
-//! and through fmpy. `--instructions` counts instructions per step, under callgrind split by
-//! where they run ([`instructions_per_step`]).
+//! test FMU `Decay` (see [`build_c_fmu`]), whose model costs next to nothing, through pamsim
+//! and through fmpy. The same two FMUs with a feedback (`b.y -> a.u`, where `b.y` depends on
+//! `b.u`), once as `Decay` (FMI 2.0) and once as `Decay3` (FMI 3.0, so `b` exchanges in Event
+//! Mode at every step), give what FMI 3.0's Event Mode costs this master when the models cost
+//! nothing ([`fmi3_floor`]). `--instructions` counts instructions per step, under callgrind
+//! split by where they run ([`instructions_per_step`]).
 //!
 //! The sweep's parallel scaling ([`scaling`]) runs a sweep file's loops on one thread, on every
 //! core and as one one-thread copy per core, one run of each kind per round.
@@ -205,8 +208,8 @@ pub struct Options {
     pub repeat: usize,
     /// The fmpy side, or `None` to skip it.
     pub fmpy: Option<FmpyRunner>,
-    /// Folder with `decay.c` and `decay.xml` for the master-overhead loop (the test suite's
-    /// `runtime/cosim/tests/data`), or `None` to skip that loop.
+    /// Folder with `decay.c`, `decay.xml`, `decay3.c` and `decay3.xml` for the master-overhead
+    /// loops (the test suite's `runtime/cosim/tests/data`), or `None` to skip them.
     pub decay_dir: Option<PathBuf>,
     /// The pamsim executable, to time the whole process of `pamsim run --out` on the built-in
     /// scenario, or `None` to skip that.
@@ -301,6 +304,8 @@ pub struct Report {
     pub synthesis: Timing,
     /// Two `Decay` FMUs in a loop, the master's own overhead, or why it was not run.
     pub master_loop: Result<MasterLoop, String>,
+    /// Two `Decay` FMUs with a feedback, through FMI 2.0 and FMI 3.0, or why not run.
+    pub feedback: Result<Feedback, String>,
     /// Instructions per step of the NDOTS loop through pamsim, or why they were not counted;
     /// `None` when not asked for (set by the caller, see [`instructions_per_step`]).
     pub instructions: Option<String>,
@@ -316,6 +321,18 @@ pub struct MasterLoop {
     pub pamsim: Way,
     /// Through fmpy's `FMU2Slave`, when run.
     pub fmpy: Option<Way>,
+}
+
+/// Two instances of a C test FMU, `a.x -> b.u` and `b.y -> a.u` (`b.y` = 3 `b.u`, so `b` is
+/// read after its input is set, as the controllers are): `Decay` through FMI 2.0 and `Decay3`
+/// through FMI 3.0, where `b` exchanges in Event Mode at every step. The same arithmetic, so
+/// both end on the same `b.x`.
+#[derive(Debug, Clone)]
+pub struct Feedback {
+    /// `Decay`, FMI 2.0; `y_final` is `b.x` at the end.
+    pub fmi2: Way,
+    /// `Decay3`, FMI 3.0.
+    pub fmi3: Way,
 }
 
 /// One communication step of a controller called in-process: the command at the sampled
@@ -648,31 +665,58 @@ fn run_fmpy(
     Ok((ndots, master_loop))
 }
 
-/// Builds the C test FMU `Decay` as an unpacked FMU in `into` from `decay.c` and `decay.xml`
-/// in `source_dir`, with the C compiler `cc` on PATH; the reason when it cannot.
+/// A C test FMU of the checkout: `{stem}.c` and `{stem}.xml`, whose model identifier (the
+/// `modelIdentifier` of the XML) names its binary.
+#[derive(Debug, Clone, Copy)]
+pub struct CFmu {
+    /// File stem of the source and the model description.
+    pub stem: &'static str,
+    /// Model identifier, the binary's name.
+    pub identifier: &'static str,
+    /// The folder of `binaries` its FMI version names this platform (x86-64 Linux).
+    pub platform: &'static str,
+}
+
+/// The FMI 2.0 test FMU `Decay` (`decay.c`).
+pub const DECAY: CFmu = CFmu {
+    stem: "decay",
+    identifier: "Decay",
+    platform: "linux64",
+};
+/// The FMI 3.0 test FMU `Decay3` (`decay3.c`), the model of `Decay` with Event Mode.
+pub const DECAY3: CFmu = CFmu {
+    stem: "decay3",
+    identifier: "Decay3",
+    platform: "x86_64-linux",
+};
+
+/// Builds the C test FMU `c` (as [`DECAY`]) as an unpacked FMU in `into` from its source and
+/// model description in `source_dir`, with the C compiler `cc` on PATH; the reason when it
+/// cannot.
 ///
 /// The FMU is compiled at run time rather than shipped or built by cargo: it is a test asset
 /// of the repository (the one `runtime/cosim/tests` compiles), a binary in the repository would
 /// be one more artefact to keep in step with its source, and a build script would make every
 /// build of pamsim need a C compiler for one row of the benchmark. A user without the checkout
 /// or without `cc` gets the rest of the table and one line saying why the row is missing.
-pub fn build_decay(source_dir: &Path, into: &Path) -> Result<PathBuf, String> {
-    let source = source_dir.join("decay.c");
-    let xml = source_dir.join("decay.xml");
+pub fn build_c_fmu(source_dir: &Path, c: CFmu, into: &Path) -> Result<PathBuf, String> {
+    let source = source_dir.join(format!("{}.c", c.stem));
+    let xml = source_dir.join(format!("{}.xml", c.stem));
     if !source.is_file() || !xml.is_file() {
         return Err(format!(
-            "no decay.c and decay.xml in {}",
-            source_dir.display()
+            "no {stem}.c and {stem}.xml in {}",
+            source_dir.display(),
+            stem = c.stem
         ));
     }
-    let fmu = into.join("Decay");
-    let binaries = fmu.join("binaries/linux64");
+    let fmu = into.join(c.identifier);
+    let binaries = fmu.join("binaries").join(c.platform);
     std::fs::create_dir_all(&binaries)
         .and_then(|()| std::fs::copy(&xml, fmu.join("modelDescription.xml")))
         .map_err(|e| format!("{}: {e}", fmu.display()))?;
     let output = std::process::Command::new("cc")
         .args(["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-o"])
-        .arg(binaries.join("Decay.so"))
+        .arg(binaries.join(format!("{}.so", c.identifier)))
         .arg(&source)
         .output()
         .map_err(|e| format!("cannot run cc: {e}"))?;
@@ -688,15 +732,25 @@ pub fn build_decay(source_dir: &Path, into: &Path) -> Result<PathBuf, String> {
     Ok(fmu)
 }
 
-/// The master-overhead scenario of the unpacked `Decay` FMU `fmu` over `stop`.
-fn master_loop_scenario(fmu: &Path, stop: f64) -> Result<Scenario, Error> {
+/// The master-overhead scenario of the unpacked test FMU `fmu` over `stop`: `a.x -> b.u`, and
+/// with `feedback` also `b.y -> a.u`, where `a` decays at [`FEEDBACK_K`] so that the loop
+/// decays too.
+fn master_loop_scenario(fmu: &Path, stop: f64, feedback: bool) -> Result<Scenario, Error> {
     let steps = (stop / STEP).round() as u64;
+    let (a_parameters, back) = if feedback {
+        (
+            format!("parameters = {{ k = {FEEDBACK_K:?} }}\n"),
+            "[[connection]]\nfrom = \"b.y\"\nto = \"a.u\"\n",
+        )
+    } else {
+        (String::new(), "")
+    };
     let text = format!(
         "start = 0.0\nstop = {stop:?}\nstep = {STEP:?}\nrecord_every = {every}\n\
-         record = [\"b.x\"]\n\
-         [[component]]\nname = \"a\"\nfmu = {path:?}\n\
+         record = [\"{MASTER_LOOP_PROBE}\"]\n\
+         [[component]]\nname = \"a\"\nfmu = {path:?}\n{a_parameters}\
          [[component]]\nname = \"b\"\nfmu = {path:?}\n\
-         [[connection]]\nfrom = \"a.x\"\nto = \"b.u\"\n",
+         [[connection]]\nfrom = \"a.x\"\nto = \"b.u\"\n{back}",
         every = steps.max(1),
         path = fmu.display().to_string(),
     );
@@ -707,8 +761,43 @@ fn master_loop_scenario(fmu: &Path, stop: f64) -> Result<Scenario, Error> {
     )
 }
 
+/// A master-overhead loop built twice: over the benchmark's model time and over one step (its
+/// setup).
+fn loop_systems<'f>(
+    scenario: &Scenario,
+    fmus: &'f [(PathBuf, Fmu)],
+) -> Result<(System<'f>, System<'f>), Error> {
+    let origin = Path::new(MASTER_LOOP_ORIGIN);
+    let full = System::build(scenario, origin, fmus)?;
+    let mut one = scenario.clone();
+    one.stop = STEP;
+    Ok((full, System::build(&one, origin, fmus)?))
+}
+
+/// Runs `systems` (full, one step) once each into `way`, kept when `counted`.
+fn time_master_loop(
+    systems: &(System, System),
+    name: &'static str,
+    way: &mut Way,
+    counted: bool,
+) -> Result<(), BenchError> {
+    let (setup, _, _) = run_recording(&systems.1, name, MASTER_LOOP_PROBE)?;
+    let (whole, x, _) = run_recording(&systems.0, name, MASTER_LOOP_PROBE)?;
+    if counted {
+        way.whole.runs.push(whole);
+        way.setup.runs.push(setup);
+    }
+    way.y_final = x;
+    Ok(())
+}
+
 /// Column and display name of the master-overhead loop.
 const MASTER_LOOP: &str = "two Decay FMUs, a.x -> b.u";
+/// Display name of the master-overhead loop with a feedback.
+const FEEDBACK_LOOP: &str = "two Decay FMUs, a.x -> b.u, b.y -> a.u";
+/// Decay rate of `a` in the feedback loop \[1/s\]: above the 3 of `b.y = 3 b.u`, so that `a.x`
+/// decays as `exp(-(FEEDBACK_K - 3) t)`.
+const FEEDBACK_K: f64 = 4.0;
 const MASTER_LOOP_PROBE: &str = "b.x";
 /// Where errors of the master-overhead scenario say they come from.
 const MASTER_LOOP_ORIGIN: &str = "<bench master loop>";
@@ -781,32 +870,49 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         fmu_dir: dir,
         stop: options.stop,
     };
-    let decay = match &options.decay_dir {
-        Some(d) => build_decay(d, scratch.path()),
+    let build = |c: CFmu| match &options.decay_dir {
+        Some(d) => build_c_fmu(d, c, scratch.path()),
         None => Err("not asked for".to_owned()),
     };
-    let loop_scenario = match &decay {
-        Ok(fmu) => Some(master_loop_scenario(fmu, options.stop)?),
+    let decay = build(DECAY);
+    // The feedback loop runs through both versions or not at all.
+    let decays = decay.clone().and_then(|d| Ok((d, build(DECAY3)?)));
+    let chain = match &decay {
+        Ok(d) => Some(master_loop_scenario(d, options.stop, false)?),
         Err(_) => None,
     };
-    let loop_fmus = match &loop_scenario {
-        Some(s) => load_fmus(s)?,
-        None => Vec::new(),
+    let feedbacks = match &decays {
+        Ok((d, d3)) => Some((
+            master_loop_scenario(d, options.stop, true)?,
+            master_loop_scenario(d3, options.stop, true)?,
+        )),
+        Err(_) => None,
     };
-    let loop_systems = match loop_scenario {
-        Some(mut s) => {
-            let origin = Path::new(MASTER_LOOP_ORIGIN);
-            let full = System::build(&s, origin, loop_fmus.as_slice())?;
-            // Its one-step twin: the setup.
-            s.stop = STEP;
-            Some((full, System::build(&s, origin, loop_fmus.as_slice())?))
-        }
+    // Decay for the chain and the FMI 2.0 feedback loop, Decay3 for the FMI 3.0 one.
+    let mut loop_fmus = Vec::new();
+    if let Some(s) = &chain {
+        loop_fmus.extend(load_fmus(s)?);
+    }
+    if let Some((_, s3)) = &feedbacks {
+        loop_fmus.extend(load_fmus(s3)?);
+    }
+    let chain_systems = match &chain {
+        Some(s) => Some(loop_systems(s, &loop_fmus)?),
         None => None,
     };
-    let mut master_loop = Way {
-        calls_per_step: loop_systems.as_ref().map(|(full, _)| full.calls_per_step()),
+    let feedback_systems = match &feedbacks {
+        Some((s2, s3)) => Some((loop_systems(s2, &loop_fmus)?, loop_systems(s3, &loop_fmus)?)),
+        None => None,
+    };
+    let calls = |s: &(System, System)| Way {
+        calls_per_step: Some(s.0.calls_per_step()),
         ..Way::default()
     };
+    let mut master_loop = chain_systems.as_ref().map(calls).unwrap_or_default();
+    let mut feedback = feedback_systems.as_ref().map(|(f2, f3)| Feedback {
+        fmi2: calls(f2),
+        fmi3: calls(f3),
+    });
 
     let mut sweep = match &options.sweep {
         Ok(o) => Ok(scaling::Runner::new(o)?),
@@ -853,14 +959,21 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         if let Some(me) = &me_loop {
             time_model_exchange(me, &mut results, counted)?;
         }
-        if let Some((full, one_step)) = &loop_systems {
-            let (setup, _, _) = run_recording(one_step, MASTER_LOOP, MASTER_LOOP_PROBE)?;
-            let (whole, x, _) = run_recording(full, MASTER_LOOP, MASTER_LOOP_PROBE)?;
-            if counted {
-                master_loop.whole.runs.push(whole);
-                master_loop.setup.runs.push(setup);
-            }
-            master_loop.y_final = x;
+        if let Some(systems) = &chain_systems {
+            time_master_loop(systems, MASTER_LOOP, &mut master_loop, counted)?;
+        }
+        if let (Some((f2, f3)), Some(ways)) = (&feedback_systems, &mut feedback) {
+            time_master_loop(f2, FEEDBACK_LOOP, &mut ways.fmi2, counted)?;
+            time_master_loop(f3, FEEDBACK_LOOP, &mut ways.fmi3, counted)?;
+            // The same arithmetic in the same order through either version.
+            agree_ways(
+                FEEDBACK_LOOP,
+                "FMI 2.0",
+                "FMI 3.0",
+                "final b.x",
+                ways.fmi2.y_final,
+                ways.fmi3.y_final,
+            )?;
         }
         let (elapsed, plant_elapsed, synthesis_elapsed) =
             time_others(&csv_system, &csv_path, &commands)?;
@@ -937,6 +1050,8 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
             }),
             Err(reason) => Err(reason),
         },
+        // Built whenever both FMUs were.
+        feedback: feedback.ok_or_else(|| decays.err().unwrap_or_default()),
         instructions: None,
         sweep: sweep.map(scaling::Runner::finish),
     })
@@ -1151,6 +1266,23 @@ pub fn floor_over_direct(direct_per_step: Duration, calls: u64, per_call: Durati
     1.0 + calls as f64 * per_call.as_secs_f64() / direct_per_step.as_secs_f64()
 }
 
+/// The least `FMI 3.0 / FMI 2.0` a loop can reach through this master: its FMI 2.0 stepping
+/// per step plus `premium`, what the `FEEDBACK_LOOP` loop costs more per step through FMI 3.0
+/// (its Event Mode at every step, the FMI 3.0 calls) when the models cost nothing. A lower
+/// estimate for a loop with more calls per step than that loop's.
+pub fn fmi3_floor(fmi2_per_step: Duration, premium: Duration) -> f64 {
+    1.0 + premium.as_secs_f64() / fmi2_per_step.as_secs_f64()
+}
+
+/// What the feedback loop's stepping costs more per step through FMI 3.0 than through FMI 2.0
+/// (none when it costs less).
+fn fmi3_premium(f: &Feedback, steps: u64) -> Duration {
+    f.fmi3
+        .stepping()
+        .saturating_sub(f.fmi2.stepping())
+        .div_f64(steps as f64)
+}
+
 /// What one FMI call of `way` costs on average over its stepping of `steps` steps.
 fn per_call(way: &Way, steps: u64) -> Option<Duration> {
     let calls = way.calls_per_step.filter(|&c| c > 0)?;
@@ -1350,6 +1482,22 @@ pub fn table(report: &Report) -> String {
         }
         Err(reason) => skipped = Some(reason),
     }
+    if let Ok(f) = &report.feedback {
+        for (name, w) in [
+            ("pamsim", &f.fmi2),
+            ("pamsim FMI 3.0 (Decay3, b in Event Mode)", &f.fmi3),
+        ] {
+            let _ = writeln!(
+                s,
+                "| {FEEDBACK_LOOP} | {name} | {} | {} | {} | {} | {} |",
+                ms(w.whole.median()),
+                ms(w.setup.median()),
+                ms(w.stepping()),
+                per_step(w.stepping()),
+                calls(w)
+            );
+        }
+    }
     let csv = report.csv.median();
     let _ = writeln!(
         s,
@@ -1396,6 +1544,9 @@ pub fn table(report: &Report) -> String {
     );
     if let Some(reason) = skipped {
         let _ = writeln!(s, "\nNo {MASTER_LOOP} (master overhead): {reason}.");
+    }
+    if let Err(reason) = &report.feedback {
+        let _ = writeln!(s, "\nNo {FEEDBACK_LOOP} through FMI 2.0 and 3.0: {reason}.");
     }
     if let Some(i) = &report.instructions {
         let _ = writeln!(s, "\nInstructions per step: {i}");
@@ -1511,6 +1662,25 @@ fn ratios(s: &mut String, report: &Report) {
                     floor_over_direct(direct, calls, cost)
                 );
             }
+        }
+    }
+    if let Ok(f) = &report.feedback {
+        let _ = writeln!(
+            s,
+            "| {FEEDBACK_LOOP} pamsim FMI 3.0 / FMI 2.0 | {:.2} | {:.2} |",
+            ratio(f.fmi3.whole.median(), f.fmi2.whole.median()),
+            ratio(f.fmi3.stepping(), f.fmi2.stepping())
+        );
+        let premium = fmi3_premium(f, report.steps);
+        for l in report.loops.iter().rev().filter(|l| l.pamsim3.is_some()) {
+            let fmi2 = l.pamsim.stepping().div_f64(report.steps as f64);
+            let _ = writeln!(
+                s,
+                "| {} least pamsim FMI 3.0 / FMI 2.0: FMI 2.0 + what FMI 3.0 adds per step to the {FEEDBACK_LOOP} loop ({:.1} ns) | | {:.3} |",
+                l.controller,
+                premium.as_secs_f64() * 1e9,
+                fmi3_floor(fmi2, premium)
+            );
         }
     }
     if let Ok(MasterLoop {

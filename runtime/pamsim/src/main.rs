@@ -107,7 +107,9 @@ and, for NDOTS, fmpy (tests/bench_fmpy.py: the FMU2Slave loop of the test suite)
 pamsim must end within 1e-12 m of each other, fmpy too. Also times the built-in scenario recording
 every 10th step to CSV, the plant alone and the LMI synthesis, and the master's own overhead: two
 instances of the C test FMU Decay (runtime/cosim/tests/data/decay.c, compiled with cc on PATH at
-run time; the row is skipped, saying why, without the checkout or cc) through pamsim and fmpy.
+run time; the row is skipped, saying why, without the checkout or cc) through pamsim and fmpy,
+and the same two with a feedback (b.y -> a.u) as Decay (FMI 2.0) and Decay3 (FMI 3.0, decay3.c,
+b in Event Mode), whose difference is what FMI 3.0 costs this master per step.
 Prints medians, ns per step and per FMI call (get, set, doStep), ratios and PASS or MISS per
 target: pamsim/direct <= 1.3 for each controller, fmpy/pamsim >= 50 (both on the stepping,
 setup excluded), 20 s with CSV < 0.1 s, synthesis < 50 ms. --instructions adds instructions per step of NDOTS through
@@ -420,7 +422,7 @@ fn bench_command(args: BenchArgs) -> ExitCode {
             },
             repeat: repeat.map_or(if quick { 1 } else { 3 }, usize::from),
             fmpy,
-            // The C test FMU of the checkout, compiled at run time (see bench::build_decay).
+            // The C test FMUs of the checkout, compiled at run time (see bench::build_c_fmu).
             decay_dir: Some(
                 root.as_deref()
                     .unwrap_or(Path::new("."))

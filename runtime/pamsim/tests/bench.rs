@@ -99,6 +99,22 @@ fn direct_and_pamsim_agree_on_every_loop() {
     assert!(chain.pamsim.y_final > 0.0 && chain.pamsim.y_final < 1.0);
     assert_eq!(chain.pamsim.whole.runs.len(), 1);
     assert!(chain.fmpy.is_none());
+    // The feedback loop through both versions: a.x decays at k - 3 = 1/s and feeds b, so b.x
+    // stays in (0, 1) as in the chain; the same arithmetic ends on the same bits. Per step, a
+    // gets x, sets u and steps, b sets u, gets y and steps: 6 calls either way (FMI 3.0's Event
+    // Mode calls are not counted).
+    let feedback = report
+        .feedback
+        .as_ref()
+        .expect("cc builds decay.c and decay3.c");
+    assert!(feedback.fmi2.y_final > 0.0 && feedback.fmi2.y_final < 1.0);
+    assert_eq!(
+        feedback.fmi3.y_final.to_bits(),
+        feedback.fmi2.y_final.to_bits()
+    );
+    assert_eq!(feedback.fmi2.calls_per_step, Some(6));
+    assert_eq!(feedback.fmi3.calls_per_step, Some(6));
+    assert_eq!(feedback.fmi3.whole.runs.len(), 1);
     // The targets are stated for 20 s loops: a quick run reports them without a verdict.
     let targets = bench::targets(&report);
     // pamsim / direct for each of the three controllers, fmpy / pamsim, FMI 3.0 / FMI 2.0, the
@@ -196,6 +212,9 @@ fn command_prints_the_table() {
         "NDOTS stepping, pamsim FMI 3.0 / FMI 2.0",
         "LMI synthesis",
         "| NDOTS least pamsim / direct: direct + 8 calls per step at the cost of one in the two Decay FMUs",
+        "| two Decay FMUs, a.x -> b.u, b.y -> a.u | pamsim FMI 3.0 (Decay3, b in Event Mode) |",
+        "| two Decay FMUs, a.x -> b.u, b.y -> a.u pamsim FMI 3.0 / FMI 2.0 |",
+        "| NDOTS least pamsim FMI 3.0 / FMI 2.0: FMI 2.0 + what FMI 3.0 adds per step to the two Decay FMUs",
     ] {
         assert!(out.stdout.contains(row), "no {row:?} in\n{}", out.stdout);
     }
@@ -264,6 +283,19 @@ fn the_least_ratio_adds_the_calls_at_the_cost_of_a_trivial_one() {
     assert!((floor - 1.375).abs() < 1e-12, "{floor}");
     assert_eq!(
         bench::floor_over_direct(Duration::from_nanos(320), 0, Duration::from_nanos(15)),
+        1.0
+    );
+}
+
+/// The least FMI 3.0 / FMI 2.0 adds to a loop's FMI 2.0 step what FMI 3.0 adds to a step
+/// between two FMUs whose models cost next to nothing. Near one benchmark run of this machine:
+/// NDOTS 200 ns per FMI 2.0 step, 15 ns more per step through FMI 3.0, so 1 + 15 / 200 = 1.075.
+#[test]
+fn the_least_fmi3_ratio_adds_what_fmi3_costs_a_trivial_loop() {
+    let floor = bench::fmi3_floor(Duration::from_nanos(200), Duration::from_nanos(15));
+    assert!((floor - 1.075).abs() < 1e-12, "{floor}");
+    assert_eq!(
+        bench::fmi3_floor(Duration::from_nanos(200), Duration::ZERO),
         1.0
     );
 }
