@@ -225,7 +225,7 @@ fn command_prints_the_table() {
 
 /// Where callgrind counted, each loop's parts add up to its count per step (each rounded, so
 /// within 3 of it), for FMI 2.0 and FMI 3.0, and FMI 3.0 crosses more boundary: its Event Mode
-/// adds calls.
+/// adds calls. The last column, the instruction cache misses per step, is a count.
 fn instructions_add_up(table: &str) {
     if !table.contains("Instructions per step: callgrind") {
         return;
@@ -243,8 +243,10 @@ fn instructions_add_up(table: &str) {
     };
     let (fmi2, fmi3) = (row("NDOTS, FMI 2.0"), row("NDOTS, FMI 3.0"));
     for counts in [&fmi2, &fmi3] {
-        assert_eq!(counts.len(), 6, "{counts:?}");
-        let parts: f64 = counts[1..].iter().sum();
+        // Per step, the five parts, the first-level instruction cache misses.
+        assert_eq!(counts.len(), 7, "{counts:?}");
+        assert!(counts[6] >= 0.0, "{counts:?}");
+        let parts: f64 = counts[1..6].iter().sum();
         assert!((parts - counts[0]).abs() <= 3.0, "{counts:?}");
         assert!(
             counts[1] > 0.0 && counts[2] > 0.0 && counts[3] > 0.0,

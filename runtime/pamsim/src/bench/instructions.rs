@@ -1,6 +1,7 @@
 //! Instructions per step of the NDOTS loop through pamsim, for `pamsim bench --instructions`:
 //! counted by `perf stat` where the machine's counters work, else by callgrind, whose output file
-//! also says where they run ([`Part`]).
+//! also says where they run ([`Part`]) and, from its cache simulation, how often an instruction
+//! was not in the first-level instruction cache ([`I1`]).
 //!
 //! Each count is that of a `pamsim run --stop T` of the built-in scenario minus that of a shorter
 //! one, over the steps between: start-up (loading, instantiation, the LMI synthesis) is the same
@@ -13,6 +14,13 @@ use crate::compare::STEP;
 
 /// Model times \[s\] of the two runs whose counts are subtracted.
 const INSTRUCTION_RUNS: [f64; 2] = [1.0, 2.0];
+
+/// The first-level instruction cache callgrind simulates, as `--I1` takes it (size, ways, line
+/// size in bytes): that of the x86-64 cores this was measured on (32 KiB, 8 ways, 64 B lines),
+/// fixed so that counts compare across machines. Its 64 sets are picked by the address bits
+/// within a 4 KiB page, so code of the three FMUs' libraries, each mapped at a page boundary,
+/// shares them.
+pub const I1: (u32, u32, u32) = (32 * 1024, 8, 64);
 
 /// Where an instruction of the loop runs, by callgrind's object file and function.
 ///
@@ -84,25 +92,47 @@ impl Part {
     }
 }
 
-/// Instructions per part of one callgrind output file (`--tool=callgrind`, its default event
-/// `Ir` only): each function's own cost, the cost of the calls it makes left out (they are the
-/// callees' own). `pamsim` is the file name of the pamsim executable.
+/// What one callgrind output file counted: instructions per [`Part`] and, where callgrind
+/// simulated the caches (its event `I1mr`), the instruction fetches that missed the first-level
+/// cache.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Costs {
+    /// Instructions (`Ir`) per part, indexed by `Part as usize`.
+    pub parts: [f64; 5],
+    /// First-level instruction cache misses (`I1mr`), when counted.
+    pub i1_misses: Option<f64>,
+}
+
+/// The costs of one callgrind output file (`--tool=callgrind`, with the event `Ir` and, under
+/// `--cache-sim=yes`, `I1mr` among others): each function's own cost, the cost of the calls it
+/// makes left out (they are the callees' own). `pamsim` is the file name of the pamsim
+/// executable.
 ///
 /// The format: `ob=`, `fn=` and their call-target forms name the object and function, as
-/// `(id) name` the first time and `(id)` after; a cost line is positions then the count; the cost
-/// line after a `calls=` line is the inclusive cost of that call.
-pub fn callgrind_parts(text: &str, pamsim: &str) -> Result<[f64; 5], String> {
+/// `(id) name` the first time and `(id)` after; a cost line is the positions (as many as the
+/// `positions:` line names, one by default) then one count per event of the `events:` line, the
+/// zeros at its end left out; the cost line after a `calls=` line is the inclusive cost of that
+/// call.
+pub fn callgrind_parts(text: &str, pamsim: &str) -> Result<Costs, String> {
     let mut names: [std::collections::HashMap<String, String>; 2] = Default::default();
     let (mut object, mut function) = (String::new(), String::new());
     let mut after_call = false;
     let mut parts = [0.0; 5];
-    let mut events_ok = false;
+    let mut positions = 1;
+    // Where `Ir` and `I1mr` are among the counts, once the events are known.
+    let mut columns: Option<(usize, Option<usize>)> = None;
+    let mut i1 = 0.0;
     for line in text.lines() {
+        if let Some(names) = line.strip_prefix("positions:") {
+            positions = names.split_whitespace().count().max(1);
+            continue;
+        }
         if let Some(events) = line.strip_prefix("events:") {
-            if events.split_whitespace().collect::<Vec<_>>() != ["Ir"] {
-                return Err(format!("events \"{}\", not Ir alone", events.trim()));
-            }
-            events_ok = true;
+            let events: Vec<&str> = events.split_whitespace().collect();
+            let at = |name: &str| events.iter().position(|e| *e == name);
+            let ir =
+                at("Ir").ok_or_else(|| format!("events \"{}\" without Ir", events.join(" ")))?;
+            columns = Some((ir, at("I1mr")));
             continue;
         }
         let named = [("ob=", 0), ("cob=", 0), ("fn=", 1), ("cfn=", 1)]
@@ -145,19 +175,27 @@ pub fn callgrind_parts(text: &str, pamsim: &str) -> Result<[f64; 5], String> {
         if std::mem::take(&mut after_call) {
             continue;
         }
-        let count = line
-            .split_whitespace()
-            .nth(1)
-            .ok_or_else(|| format!("cost line \"{line}\" without a count"))?;
-        let count: f64 = count
-            .parse()
-            .map_err(|_| format!("cost line \"{line}\": count \"{count}\""))?;
-        parts[Part::of(&object, &function, pamsim) as usize] += count;
+        let (ir, i1mr) = columns.ok_or("a cost line before the events: line")?;
+        let counts: Vec<&str> = line.split_whitespace().skip(positions).collect();
+        if counts.is_empty() {
+            return Err(format!("cost line \"{line}\" without a count"));
+        }
+        let count = |column: usize| -> Result<f64, String> {
+            counts.get(column).map_or(Ok(0.0), |c| {
+                c.parse()
+                    .map_err(|_| format!("cost line \"{line}\": count \"{c}\""))
+            })
+        };
+        parts[Part::of(&object, &function, pamsim) as usize] += count(ir)?;
+        if let Some(column) = i1mr {
+            i1 += count(column)?;
+        }
     }
-    if !events_ok {
-        return Err("no events: line".into());
-    }
-    Ok(parts)
+    let (_, i1mr) = columns.ok_or("no events: line")?;
+    Ok(Costs {
+        parts,
+        i1_misses: i1mr.map(|_| i1),
+    })
 }
 
 /// How instructions are counted.
@@ -176,10 +214,10 @@ impl Counter {
     }
 }
 
-/// One run's count: the total, and per [`Part`] where callgrind counted.
+/// One run's count: the total, and per [`Part`] with the cache misses where callgrind counted.
 struct Count {
     total: f64,
-    parts: Option<[f64; 5]>,
+    costs: Option<Costs>,
 }
 
 /// Instructions per step of the built-in NDOTS scenario through pamsim (the executable `pamsim`),
@@ -207,24 +245,45 @@ pub fn instructions_per_step(pamsim: &Path, ways: &[(&str, &Path)]) -> String {
 }
 
 fn table(tool: Counter, steps: f64, rows: &[(&str, Count, Count)]) -> String {
+    let split = rows
+        .iter()
+        .all(|(_, a, b)| a.costs.is_some() && b.costs.is_some());
+    let misses = split
+        && rows.iter().all(|(_, a, b)| {
+            [a, b]
+                .iter()
+                .all(|c| c.costs.is_some_and(|c| c.i1_misses.is_some()))
+        });
     let mut s = format!(
-        "{} of {} s minus {} s of the built-in NDOTS scenario through pamsim, / {steps} steps\n\n\
-         | way | per step |",
+        "{} of {} s minus {} s of the built-in NDOTS scenario through pamsim, / {steps} steps",
         tool.name(),
         INSTRUCTION_RUNS[1],
         INSTRUCTION_RUNS[0]
     );
-    let split = rows
-        .iter()
-        .all(|(_, a, b)| a.parts.is_some() && b.parts.is_some());
+    if misses {
+        let (size, ways, line) = I1;
+        let _ = write!(
+            s,
+            "; I1 misses: instruction fetches that missed callgrind's simulated first-level \
+             instruction cache ({} KiB, {ways} ways, {line} B lines)",
+            size / 1024
+        );
+    }
+    s.push_str("\n\n| way | per step |");
     if split {
         for part in Part::ALL {
             let _ = write!(s, " {} |", part.header());
         }
     }
+    if misses {
+        s.push_str(" I1 misses |");
+    }
     s.push_str("\n| --- | ---: |");
     if split {
         s.push_str(&" ---: |".repeat(Part::ALL.len()));
+    }
+    if misses {
+        s.push_str(" ---: |");
     }
     for (label, short, long) in rows {
         let _ = write!(
@@ -232,9 +291,15 @@ fn table(tool: Counter, steps: f64, rows: &[(&str, Count, Count)]) -> String {
             "\n| {label} | {:.0} |",
             (long.total - short.total) / steps
         );
-        if let (true, Some(a), Some(b)) = (split, &short.parts, &long.parts) {
-            for (x, y) in a.iter().zip(b) {
-                let _ = write!(s, " {:.0} |", (y - x) / steps);
+        if let (true, Some(a), Some(b)) = (split, &short.costs, &long.costs) {
+            for (x, y) in a.parts.iter().zip(&b.parts) {
+                // A part the two runs share to the instruction is 0, not "-0".
+                let per_step = (y - x) / steps;
+                let per_step = if per_step.abs() < 0.5 { 0.0 } else { per_step };
+                let _ = write!(s, " {per_step:.0} |");
+            }
+            if let (true, Some(x), Some(y)) = (misses, a.i1_misses, b.i1_misses) {
+                let _ = write!(s, " {:.1} |", (y - x) / steps);
             }
         }
     }
@@ -261,7 +326,10 @@ fn count_instructions(
         }
         Counter::Callgrind => {
             let mut c = std::process::Command::new("valgrind");
+            let (size, ways, line) = I1;
             c.arg("--tool=callgrind")
+                .arg("--cache-sim=yes")
+                .arg(format!("--I1={size},{ways},{line}"))
                 .arg(format!("--callgrind-out-file={}", out_file.display()));
             c
         }
@@ -288,14 +356,14 @@ fn count_instructions(
             .find(|l| l.contains("instructions"))
             .and_then(|l| l.split(',').next())
             .and_then(|v| v.trim().parse::<f64>().ok()),
-        // "==pid== Collected : N"
+        // "==pid== Collected : N ...", instructions first, then the cache events.
         Counter::Callgrind => stderr
             .lines()
             .find_map(|l| l.split_once("Collected :"))
-            .and_then(|(_, v)| v.trim().parse::<f64>().ok()),
+            .and_then(|(_, v)| v.split_whitespace().next()?.parse::<f64>().ok()),
     }
     .ok_or_else(|| "no instruction count in its output".to_owned())?;
-    let parts = match tool {
+    let costs = match tool {
         Counter::Perf => None,
         Counter::Callgrind => {
             let text = std::fs::read_to_string(&out_file)
@@ -307,7 +375,7 @@ fn count_instructions(
             Some(callgrind_parts(&text, name)?)
         }
     };
-    Ok(Count { total, parts })
+    Ok(Count { total, costs })
 }
 
 #[cfg(test)]
@@ -356,19 +424,56 @@ fn=(8) _dl_runtime_resolve
 
     #[test]
     fn callgrind_costs_fall_to_their_parts_and_calls_count_once() {
-        let parts = callgrind_parts(FILE, "pamsim").expect("the sample parses");
+        let costs = callgrind_parts(FILE, "pamsim").expect("the sample parses");
         // Boundary: fmi2GetReal 100 + 20 (inlined, same function) + refresh 300 + tls 5; the
         // 5000 of the call is refresh's inclusive cost, already in its own lines.
-        assert_eq!(parts, [425.0, 450.0, 210.0, 20.0, 5.0]);
-        assert_eq!(parts.iter().sum::<f64>(), 1110.0, "the file's summary");
+        assert_eq!(costs.parts, [425.0, 450.0, 210.0, 20.0, 5.0]);
+        assert_eq!(
+            costs.parts.iter().sum::<f64>(),
+            1110.0,
+            "the file's summary"
+        );
+        assert_eq!(costs.i1_misses, None);
+    }
+
+    /// The same file as `--cache-sim=yes --dump-instr=yes` writes it: two positions per cost
+    /// line, more events, and counts left out at the end where they are zero.
+    #[test]
+    fn cache_misses_are_summed_and_positions_skipped() {
+        let mut file = String::new();
+        for line in FILE.lines() {
+            let cost = line
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_digit() || "+-*".contains(c));
+            let out = match line {
+                "positions: line" => "positions: instr line".to_owned(),
+                "events: Ir" => "events: Ir Dr Dw I1mr".to_owned(),
+                // The refresh's own lines miss 7 times, the call's inclusive cost line 1000
+                // (left out: the callee's own lines hold its misses).
+                "0 300" => "0x10 0 300 3 1 7".to_owned(),
+                "0 5000" => "0x20 0 5000 0 0 1000".to_owned(),
+                "+3 20" => "+2 +3 20 4".to_owned(),
+                _ if cost => {
+                    let (pos, count) = line.split_once(' ').expect("position and count");
+                    format!("+1 {pos} {count}")
+                }
+                _ => line.to_owned(),
+            };
+            file.push_str(&out);
+            file.push('\n');
+        }
+        let costs = callgrind_parts(&file, "pamsim").expect("the sample parses");
+        assert_eq!(costs.parts, [425.0, 450.0, 210.0, 20.0, 5.0]);
+        assert_eq!(costs.i1_misses, Some(7.0));
     }
 
     #[test]
     fn a_file_of_other_events_or_an_unnamed_id_is_refused() {
-        let other = FILE.replace("events: Ir", "events: Ir Dr");
+        let other = FILE.replace("events: Ir", "events: Dr Dw");
         assert_eq!(
             callgrind_parts(&other, "pamsim"),
-            Err("events \"Ir Dr\", not Ir alone".into())
+            Err("events \"Dr Dw\" without Ir".into())
         );
         let unnamed = FILE.replace("fn=(3) <ndots", "fn=(9)\n0 1\nfn=(3) <ndots");
         assert_eq!(
