@@ -114,7 +114,8 @@ Prints medians, ns per step and per FMI call (get, set, doStep), ratios and PASS
 target: pamsim/direct <= 1.3 for each controller, fmpy/pamsim >= 50 (both on the stepping,
 setup excluded), 20 s with CSV < 0.1 s, synthesis < 50 ms. --instructions adds instructions per step of NDOTS through
 pamsim, FMI 2.0 and 3.0 (perf stat, else valgrind --tool=callgrind: a 2 s run minus a 1 s run, /
-steps; callgrind's split into FMU boundary, model math, master and the fmi crate). The
+steps; callgrind's split into FMU boundary, model math, master and the fmi crate, and the misses
+of its simulated first-level instruction cache). The
 sweep's scaling runs examples/sweep.toml (--sweep FILE), cut to --sweep-samples, on 1 thread, on
 every core and as one 1-thread copy per core at once (the machine's own efficiency), and every
 loop for one step (the setup): parallel efficiency >= 95 %, setup < 5 % of a sample; every run
