@@ -1426,6 +1426,18 @@ pub fn table(report: &Report) -> String {
         (Some(c), Some(cost)) => format!("{c} | {:.1} ns", cost.as_secs_f64() * 1e9),
         _ => " | ".to_owned(),
     };
+    // One way of one loop: its times, per step and per call.
+    let way_row = |s: &mut String, label: &str, name: &str, w: &Way| {
+        let _ = writeln!(
+            s,
+            "| {label} | {name} | {} | {} | {} | {} | {} |",
+            ms(w.whole.median()),
+            ms(w.setup.median()),
+            ms(w.stepping()),
+            per_step(w.stepping()),
+            calls(w)
+        );
+    };
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -1450,16 +1462,7 @@ pub fn table(report: &Report) -> String {
         ];
         for (name, way) in ways {
             if let Some(w) = way {
-                let _ = writeln!(
-                    s,
-                    "| {} | {name} | {} | {} | {} | {} | {} |",
-                    l.controller,
-                    ms(w.whole.median()),
-                    ms(w.setup.median()),
-                    ms(w.stepping()),
-                    per_step(w.stepping()),
-                    calls(w)
-                );
+                way_row(&mut s, l.controller, name, w);
             }
         }
     }
@@ -1468,15 +1471,7 @@ pub fn table(report: &Report) -> String {
         Ok(m) => {
             for (name, way) in [("pamsim", Some(&m.pamsim)), ("fmpy", m.fmpy.as_ref())] {
                 if let Some(w) = way {
-                    let _ = writeln!(
-                        s,
-                        "| {MASTER_LOOP} (master overhead) | {name} | {} | {} | {} | {} | {} |",
-                        ms(w.whole.median()),
-                        ms(w.setup.median()),
-                        ms(w.stepping()),
-                        per_step(w.stepping()),
-                        calls(w)
-                    );
+                    way_row(&mut s, &format!("{MASTER_LOOP} (master overhead)"), name, w);
                 }
             }
         }
@@ -1487,15 +1482,7 @@ pub fn table(report: &Report) -> String {
             ("pamsim", &f.fmi2),
             ("pamsim FMI 3.0 (Decay3, b in Event Mode)", &f.fmi3),
         ] {
-            let _ = writeln!(
-                s,
-                "| {FEEDBACK_LOOP} | {name} | {} | {} | {} | {} | {} |",
-                ms(w.whole.median()),
-                ms(w.setup.median()),
-                ms(w.stepping()),
-                per_step(w.stepping()),
-                calls(w)
-            );
+            way_row(&mut s, FEEDBACK_LOOP, name, w);
         }
     }
     let csv = report.csv.median();
