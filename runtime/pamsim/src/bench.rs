@@ -44,7 +44,7 @@ use serde::Deserialize;
 use crate::compare::BUILT_IN;
 use crate::compare::{self, CONTROLLERS, METRIC_FROM, STEP};
 use fmi_cosim::error::Error;
-use fmi_cosim::loader::Fmu;
+use fmi_cosim::loader::{FmiVersion, Fmu, platform_folder, platform_folder3};
 use fmi_cosim::master::{System, load_fmus};
 use fmi_cosim::record::{CsvRecorder, MemoryRecorder, NoRecorder};
 use fmi_cosim::scenario::{Scenario, Value};
@@ -673,21 +673,21 @@ pub struct CFmu {
     pub stem: &'static str,
     /// Model identifier, the binary's name.
     pub identifier: &'static str,
-    /// The folder of `binaries` its FMI version names this platform (x86-64 Linux).
-    pub platform: &'static str,
+    /// Its FMI version, which names the folder of `binaries` for this machine.
+    pub version: FmiVersion,
 }
 
 /// The FMI 2.0 test FMU `Decay` (`decay.c`).
 pub const DECAY: CFmu = CFmu {
     stem: "decay",
     identifier: "Decay",
-    platform: "linux64",
+    version: FmiVersion::Fmi2,
 };
 /// The FMI 3.0 test FMU `Decay3` (`decay3.c`), the model of `Decay` with Event Mode.
 pub const DECAY3: CFmu = CFmu {
     stem: "decay3",
     identifier: "Decay3",
-    platform: "x86_64-linux",
+    version: FmiVersion::Fmi3,
 };
 
 /// Builds the C test FMU `c` (as [`DECAY`]) as an unpacked FMU in `into` from its source and
@@ -709,8 +709,13 @@ pub fn build_c_fmu(source_dir: &Path, c: CFmu, into: &Path) -> Result<PathBuf, S
             stem = c.stem
         ));
     }
+    let platform = match c.version {
+        FmiVersion::Fmi2 => platform_folder(),
+        FmiVersion::Fmi3 => platform_folder3(),
+    }
+    .ok_or("no FMI platform folder for this machine")?;
     let fmu = into.join(c.identifier);
-    let binaries = fmu.join("binaries").join(c.platform);
+    let binaries = fmu.join("binaries").join(platform);
     std::fs::create_dir_all(&binaries)
         .and_then(|()| std::fs::copy(&xml, fmu.join("modelDescription.xml")))
         .map_err(|e| format!("{}: {e}", fmu.display()))?;

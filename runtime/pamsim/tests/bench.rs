@@ -225,7 +225,8 @@ fn command_prints_the_table() {
 
 /// Where callgrind counted, each loop's parts add up to its count per step (each rounded, so
 /// within 3 of it), for FMI 2.0 and FMI 3.0, and FMI 3.0 crosses more boundary: its Event Mode
-/// adds calls. The last column, the instruction cache misses per step, is a count.
+/// adds calls. The last column, the instruction cache misses per step, lies between none and one
+/// per instruction.
 fn instructions_add_up(table: &str) {
     if !table.contains("Instructions per step: callgrind") {
         return;
@@ -243,9 +244,10 @@ fn instructions_add_up(table: &str) {
     };
     let (fmi2, fmi3) = (row("NDOTS, FMI 2.0"), row("NDOTS, FMI 3.0"));
     for counts in [&fmi2, &fmi3] {
-        // Per step, the five parts, the first-level instruction cache misses.
+        // Per step, the five parts, the first-level instruction cache misses: each miss is the
+        // fetch of an instruction that was run, so there are at most as many as instructions.
         assert_eq!(counts.len(), 7, "{counts:?}");
-        assert!(counts[6] >= 0.0, "{counts:?}");
+        assert!(counts[6] >= 0.0 && counts[6] <= counts[0], "{counts:?}");
         let parts: f64 = counts[1..6].iter().sum();
         assert!((parts - counts[0]).abs() <= 3.0, "{counts:?}");
         assert!(
