@@ -1549,20 +1549,16 @@ fn a_huge_parameter_never_leaves_a_non_finite_real_after_initialization() {
 }
 
 /// `blob`, a serialized state of this layer, with the Real of value reference `vr` made `value`
-/// and the checksum made right. The layout (fmu/export/src/state.rs and instance.rs): a header
-/// of 28 bytes (magic word 8, format version 4, interface hash 8, payload length 8); a payload
-/// that starts with the interface flag 1, the phase 8, the time 8, the stop time flag 1 and
-/// value 8, the number of variables 8, then one Real per value reference; the checksum of the
-/// payload, 8 bytes.
+/// and the checksum made right. The layout (fmu/export/src/state.rs and instance.rs): the
+/// header; a payload that starts with the interface flag 1, the phase 8, the time 8, the stop
+/// time flag 1 and value 8, the number of variables 8, then one Real per value reference; the
+/// checksum of the payload.
 fn with_real(blob: &[u8], vr: u32, value: f64) -> Vec<u8> {
-    const HEADER: usize = 28;
-    const REALS: usize = HEADER + 1 + 8 + 8 + 1 + 8 + 8;
+    const REALS: usize = fmi2_export::__private::STATE_HEADER_LEN + 1 + 8 + 8 + 1 + 8 + 8;
     let mut out = blob.to_vec();
     let at = REALS + 8 * vr as usize;
     out[at..at + 8].copy_from_slice(&value.to_le_bytes());
-    let end = out.len() - 8;
-    let sum = fmi2_export::__private::payload_checksum(&out[HEADER..end]);
-    out[end..].copy_from_slice(&sum.to_le_bytes());
+    fmi2_export::__private::reseal(&mut out);
     out
 }
 

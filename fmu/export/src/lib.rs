@@ -63,7 +63,9 @@ pub mod __private {
     pub use crate::fmi3::boundary as fmi3;
     pub use crate::instance::Mask;
     pub use crate::logger::Callback3;
-    pub use crate::state::payload_checksum;
+    pub use crate::state::{
+        HEADER_LEN as STATE_HEADER_LEN, TRAILER_LEN as STATE_TRAILER_LEN, payload_checksum, reseal,
+    };
     pub use fmi_sys::fmi2 as sys;
     pub use fmi_sys::fmi3 as sys3;
 }

@@ -8,8 +8,10 @@ use std::fmt;
 const MAGIC: &[u8; 8] = b"PAMFMUST";
 /// Version of the serialized layout; bump it whenever the encoding of any model changes.
 pub const FORMAT_VERSION: u32 = 3;
-const HEADER_LEN: usize = 8 + 4 + 8 + 8;
-const TRAILER_LEN: usize = 8;
+/// Bytes before the payload: magic word 8, format version 4, interface hash 8, payload length 8.
+pub const HEADER_LEN: usize = 8 + 4 + 8 + 8;
+/// Bytes after the payload: its checksum.
+pub const TRAILER_LEN: usize = 8;
 
 /// Why a serialized FMU state was refused.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -75,6 +77,17 @@ pub(crate) const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 /// the checksum). Also for tests and fuzzers that change a state's bytes and keep it well framed.
 pub fn payload_checksum(payload: &[u8]) -> u64 {
     fnv1a(payload, FNV_OFFSET)
+}
+
+/// Makes the checksum of `blob`, a serialized state whose payload bytes were changed in place,
+/// right again, for tests and fuzzers that must get past the checksum to what lies behind it.
+///
+/// # Panics
+/// If `blob` is shorter than a header and a trailer.
+pub fn reseal(blob: &mut [u8]) {
+    let end = blob.len() - TRAILER_LEN;
+    let sum = payload_checksum(&blob[HEADER_LEN..end]);
+    blob[end..].copy_from_slice(&sum.to_le_bytes());
 }
 
 /// Appends fields to a serialized state.

@@ -358,8 +358,7 @@ fn a_refused_get_computes_nothing_so_the_serialized_state_is_unchanged() {
 #[test]
 fn a_restored_state_holding_a_value_that_is_not_finite_fails_the_get_and_the_instance() {
     // A state from foreign bytes may hold a value a set would refuse: here the input u = NaN, in a
-    // frame whose checksum (of the payload between the 28-byte header and the 8-byte trailer,
-    // fmu/export/src/state.rs) is made right. Restoring it is accepted; a get that meets
+    // frame whose checksum is made right. Restoring it is accepted; a get that meets
     // the value does not hand it out, and the instance does not go on from it.
     let f = Fmu::initialized();
     let u = 0.375_244_140_625;
@@ -370,9 +369,7 @@ fn a_restored_state_holding_a_value_that_is_not_finite_fails_the_get_and_the_ins
         .position(|w| w == u.to_le_bytes())
         .expect("u in the serialized state");
     blob[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
-    let n = blob.len();
-    let sum = fmi2_export::__private::payload_checksum(&blob[28..n - 8]);
-    blob[n - 8..].copy_from_slice(&sum.to_le_bytes());
+    fmi2_export::__private::reseal(&mut blob);
     let restored = f
         .deserialize(&blob)
         .expect("a well-framed state deserializes");

@@ -31,7 +31,11 @@ pub(crate) const MAX_STATES: usize = 4;
 /// The phase code of the error state in a serialized state.
 pub(crate) const ERROR_PHASE: u64 = 4;
 /// Header of a serialized state: magic word, format version, interface hash, payload length.
-pub(crate) const HEADER_LEN: usize = 8 + 4 + 8 + 8;
+pub(crate) const HEADER_LEN: usize = fmi2_export::__private::STATE_HEADER_LEN;
+/// The payload length, the last field of the header.
+const LENGTH_AT: usize = HEADER_LEN - 8;
+/// The checksum behind the payload.
+const TRAILER_LEN: usize = fmi2_export::__private::STATE_TRAILER_LEN;
 /// Where the payload has the phase (after the one byte naming the interface) and the time.
 const PHASE_AT: usize = HEADER_LEN + 1;
 pub(crate) const TIME_AT: usize = PHASE_AT + 8;
@@ -523,10 +527,10 @@ pub(crate) fn fuzzed_state(own: impl FnOnce() -> Option<Vec<u8>>, b: &mut Bytes)
         return b.take(len).to_vec();
     }
     let own = own().unwrap_or_default();
-    if own.len() < HEADER_LEN + 8 {
+    if own.len() < HEADER_LEN + TRAILER_LEN {
         return b.take(len).to_vec();
     }
-    let mut payload = own[HEADER_LEN..own.len() - 8].to_vec();
+    let mut payload = own[HEADER_LEN..own.len() - TRAILER_LEN].to_vec();
     if mode == 1 {
         payload = b.take(len).to_vec();
     } else {
@@ -538,7 +542,7 @@ pub(crate) fn fuzzed_state(own: impl FnOnce() -> Option<Vec<u8>>, b: &mut Bytes)
             }
         }
     }
-    let mut blob = own[..20].to_vec();
+    let mut blob = own[..LENGTH_AT].to_vec();
     blob.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     blob.extend_from_slice(&payload);
     blob.extend_from_slice(&fmi2_export::__private::payload_checksum(&payload).to_le_bytes());
