@@ -11,6 +11,9 @@
 #                                       beside the fmpy suite)
 #   FUZZ_TIMEOUT=300 ...                libFuzzer's -timeout, wall seconds per input (default 10):
 #                                       raise it for a long run beside other work (README)
+#   FUZZ_WORKERS=2 ...                  fuzzer processes per target, on its one corpus folder
+#                                       (default: the cores shared out among the targets given,
+#                                       so a target given alone gets them all)
 # Needs the packed FMUs (target/fmu); packs them when they are missing.
 set -euo pipefail
 
@@ -35,6 +38,10 @@ if ! [[ "$TIMEOUT" =~ ^[1-9][0-9]*$ ]]; then
     exit 2
 fi
 [ "$SECONDS_PER_TARGET" = 0 ] || [ -z "${FUZZ_RUNS:-}" ] || LIMIT_TEXT="$LIMIT_TEXT or $SECONDS_PER_TARGET s"
+if [ -n "${FUZZ_WORKERS:-}" ] && ! [[ "$FUZZ_WORKERS" =~ ^[1-9][0-9]*$ ]]; then
+    echo "fuzz: FUZZ_WORKERS=$FUZZ_WORKERS is not a whole number of processes" >&2
+    exit 2
+fi
 build_only=0
 if [ "${1:-}" = --build-only ]; then
     build_only=1
@@ -69,10 +76,19 @@ cargo +nightly fuzz build "${FLAGS[@]}"
 echo "fuzz: build took $((SECONDS - build_start)) s"
 [ "$build_only" = 0 ] || exit 0
 [ -f target/fmu/PamPlant.fmu ] || cargo run --release -p fmu-pack
+# Where cargo-fuzz puts the fuzzers it built.
+HOST="$(rustc +nightly -vV | sed -n 's/^host: //p')"
 
 if [ $# -gt 0 ]; then targets=("$@"); else mapfile -t targets < <(cargo +nightly fuzz list --fuzz-dir "$DIR"); fi
-# One libFuzzer process per core: each target runs on one.
+# One libFuzzer process per core. With fewer targets than cores, each target gets several
+# (workers) on its one corpus folder: libFuzzer reloads the folder from time to time, so the
+# workers share what they find and their executions add up, FUZZ_RUNS being shared out.
 jobs="$(nproc 2>/dev/null || echo 1)"
+if [ ${#targets[@]} -lt "$jobs" ]; then workers=$((jobs / ${#targets[@]})); else workers=1; fi
+workers="${FUZZ_WORKERS:-$workers}"
+per_batch=$((jobs / workers))
+[ "$per_batch" -ge 1 ] || per_batch=1
+[ "$workers" = 1 ] || LIMIT_TEXT="$LIMIT_TEXT, $workers processes per target"
 
 # fuzz_one TARGET: runs it for the set time; prints its executions and coverage, or the end of
 # its log when it failed.
@@ -83,6 +99,10 @@ fuzz_one() {
         fmu_* | fmu3_*) ;;
         *) dict=("-dict=$DIR/dict/$t.dict") ;;
     esac
+    if [ "$workers" -gt 1 ]; then
+        fuzz_workers "$t" "${dict[@]}"
+        return
+    fi
     if cargo +nightly fuzz run "${FLAGS[@]}" "$t" "$DIR/run/$t" "$DIR/corpus/$t" -- \
         "${LIMITS[@]}" -timeout="$TIMEOUT" -rss_limit_mb=2048 -print_final_stats=1 \
         "${dict[@]}" >"$log" 2>&1; then
@@ -95,10 +115,72 @@ fuzz_one() {
     fi
 }
 
+# fuzz_workers TARGET [DICT]: the target's built fuzzer run as `workers` processes at once, the
+# first with the log TARGET.log, the k-th with TARGET-wk.log, each with its share of FUZZ_RUNS;
+# the first that fails stops the others. Prints each one's last status line and the executions
+# of all, or the end of the failed one's log.
+fuzz_workers() {
+    local t="$1" bin="$DIR/target/$HOST/release/$1" limits=("${LIMITS[@]}") k log pid
+    shift
+    local -a pids=() logs=() left=()
+    if [ ! -x "$bin" ]; then
+        echo "fuzz: $t FAILED: no fuzzer at $bin after the build"
+        return 1
+    fi
+    mkdir -p "$DIR/artifacts/$t"
+    for ((k = 1; k <= workers; k++)); do
+        log="$DIR/run/$t.log"
+        if [ "$k" -gt 1 ]; then log="$DIR/run/$t-w$k.log"; fi
+        if [ -n "${FUZZ_RUNS:-}" ]; then
+            # The first process takes the remainder, so the shares add up to FUZZ_RUNS.
+            local runs=$((FUZZ_RUNS / workers))
+            if [ "$k" = 1 ]; then runs=$((runs + FUZZ_RUNS % workers)); fi
+            limits=(-runs="$runs" -max_total_time="$SECONDS_PER_TARGET")
+        fi
+        "$bin" -artifact_prefix="$DIR/artifacts/$t/" "${limits[@]}" -timeout="$TIMEOUT" \
+            -rss_limit_mb=2048 -print_final_stats=1 "$@" "$DIR/run/$t" "$DIR/corpus/$t" \
+            >"$log" 2>&1 &
+        pids+=($!)
+        logs+=("$log")
+    done
+    left=("${pids[@]}")
+    local failed_log=""
+    while [ ${#left[@]} -gt 0 ]; do
+        pid=""
+        if ! wait -n -p pid "${left[@]}" && [ -n "$pid" ] && [ -z "$failed_log" ]; then
+            for k in "${!pids[@]}"; do
+                if [ "${pids[$k]}" = "$pid" ]; then failed_log="${logs[$k]}"; fi
+            done
+            # On SIGTERM libFuzzer prints its statistics and exits.
+            kill -TERM "${left[@]}" 2>/dev/null || true
+        fi
+        # No process left to wait for (cannot happen: each is waited for once).
+        [ -n "$pid" ] || break
+        local rest=()
+        for k in "${left[@]}"; do
+            if [ "$k" != "$pid" ]; then rest+=("$k"); fi
+        done
+        left=("${rest[@]}")
+    done
+    if [ -n "$failed_log" ]; then
+        echo "fuzz: $t FAILED in $failed_log; the input is in $DIR/artifacts/$t, the log ends:"
+        tail -40 "$failed_log"
+        return 1
+    fi
+    local total=0 n
+    for k in "${!logs[@]}"; do
+        n="$(sed -n 's/^#\([0-9]*\)[[:space:]]*DONE.*/\1/p' "${logs[$k]}")"
+        total=$((total + ${n:-0}))
+        sed -n 's/^#\([0-9]*\)[[:space:]]*DONE[[:space:]]*/\1 runs, /p' "${logs[$k]}" |
+            sed "s/^/fuzz: $t, process $((k + 1)) of $workers: /"
+    done
+    echo "fuzz: $t: $total runs in all"
+}
+
 mkdir -p "$DIR/run"
 failed=()
-for ((i = 0; i < ${#targets[@]}; i += jobs)); do
-    batch=("${targets[@]:i:jobs}")
+for ((i = 0; i < ${#targets[@]}; i += per_batch)); do
+    batch=("${targets[@]:i:per_batch}")
     echo "fuzz: ${batch[*]} $LIMIT_TEXT"
     pids=()
     for t in "${batch[@]}"; do
