@@ -26,6 +26,8 @@ pub mod plant;
 pub mod reference;
 pub mod sensor;
 
-pub use plant::{DampingRule, ParamError, Plant, PlantParams, PlantState, damping_branch};
+pub use plant::{
+    DampingRule, ParamError, Plant, PlantParams, PlantState, TooStiff, damping_branch,
+};
 pub use reference::Reference;
 pub use sensor::{Sensor, SensorParams};

@@ -141,6 +141,34 @@ impl fmt::Display for ParamError {
 
 impl std::error::Error for ParamError {}
 
+/// A step the plant would integrate less accurately than its stiffness bound asks: under the
+/// pressure lag, a piece of the step wants more Magnus sub-steps than the integrator takes
+/// ([`Plant::check_step`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TooStiff {
+    /// The step \[s\].
+    pub step: f64,
+    /// The sub-steps the stiffness bound asks for on the piece that wants the most.
+    pub wanted: f64,
+    /// The longest step \[s\] whose pieces would all keep to the bound from this state: at most
+    /// `MAX_SUBSTEPS` sub-steps of that piece's bound.
+    pub longest: f64,
+}
+
+impl fmt::Display for TooStiff {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "a step of {} s would need {:.3e} sub-steps of the pressure lag's integrator, more than \
+             its {MAX_SUBSTEPS:e} (the moving mass is too light, or the damping or tau_p too large, \
+             for so long a step): take steps of at most {:.3e} s",
+            self.step, self.wanted, self.longest
+        )
+    }
+}
+
+impl std::error::Error for TooStiff {}
+
 impl PlantParams {
     /// Moving mass `M = m0 + load` \[kg\].
     pub const fn mass(&self) -> f64 {
@@ -427,10 +455,45 @@ const MAX_SEGMENTS: usize = 64;
 const MAGNUS_STIFFNESS: f64 = 0.05;
 const MAGNUS_STEP_PER_TAU: f64 = 0.05;
 
-/// Most Magnus sub-steps per piece of a step. The pressure settles within ~30 tau_p, after which
-/// the step is exact, so this binds only for a tau_p near the bottom of the f64 range (where a
-/// sub-step too short to advance the time is replaced by the rest of the piece).
+/// Most Magnus sub-steps per piece of a step (besides one per velocity reversal). The pressure
+/// settles within ~30 tau_p, after which the step is exact, so this binds only where the stiffness
+/// bound asks for more over those ~30 tau_p: a mass, a lag or damping far outside any rig's, where
+/// the sub-steps are then all as long as this bound allows (and a sub-step too short to advance
+/// the time is replaced by the rest of the piece). [`Plant::check_step`] tells such a step apart.
 const MAX_SUBSTEPS: f64 = 1e6;
+
+/// The sub-steps of one piece `[ta, tb]` of a lagged step: at most `h_max` long, and about
+/// [`MAX_SUBSTEPS`] of them at most, spread evenly over what is left of the piece. Each takes what
+/// is left over the whole number of sub-steps that still fit, so their number falls by one at each
+/// (rounding the time can add one, and up to half again on a piece that starts far from 0
+/// compared with its length, where the time advances by whole units in its last place).
+#[derive(Clone, Copy, Debug)]
+struct Substeps {
+    tb: f64,
+    /// The longest sub-step: `h_max`, or longer where `h_max` would need too many.
+    h: f64,
+}
+
+impl Substeps {
+    fn new(ta: f64, tb: f64, h_max: f64) -> Self {
+        Self {
+            tb,
+            h: h_max.max((tb - ta) / MAX_SUBSTEPS),
+        }
+    }
+
+    /// The next sub-step from `t < tb`: its length and its end, `tb` itself on the last.
+    fn next(&self, t: f64) -> (f64, f64) {
+        let left = self.tb - t;
+        let n = (left / self.h).ceil().min(MAX_SUBSTEPS);
+        let (s, next) = (left / n, t + left / n);
+        if n > 1.0 && next > t && next < self.tb {
+            (s, next)
+        } else {
+            (left, self.tb)
+        }
+    }
+}
 
 /// The PAM plant: parameters and state, advanced by [`Plant::step`].
 #[derive(Clone, Debug)]
@@ -507,6 +570,42 @@ impl Plant {
             (false, true) => 2,
             (true, false) => 3,
             (false, false) => 4,
+        }
+    }
+
+    /// Whether [`Plant::step`] of `h` with the command `p_cmd` from this state keeps to the
+    /// stiffness bound of its integrator: a step whose pieces under the pressure lag would want
+    /// more than `MAX_SUBSTEPS` (1e6) sub-steps is taken with longer ones, less accurately, and
+    /// the error says so, with the longest step that would keep to the bound. Only a mass, a lag or
+    /// a damping far outside any rig's, with a long step, gets there: on a 30 ms lag, no step of
+    /// a moving mass of 1 g or more does (the pressure settles within about 1 s), a milligram
+    /// does beyond steps of about 57 ms, a microgram beyond 1.2 ms.
+    pub fn check_step(&self, p_cmd: f64, h: f64) -> Result<(), TooStiff> {
+        if !(h > 0.0 && h.is_finite()) {
+            return Ok(());
+        }
+        let Some((lag, cuts, t_settle)) = self.lag_pieces(self.params.saturate(p_cmd), h) else {
+            return Ok(());
+        };
+        let (mut wanted, mut longest) = (0.0_f64, f64::INFINITY);
+        for piece in cuts.windows(2) {
+            let (ta, tb) = (piece[0], piece[1]);
+            if tb > ta && ta < t_settle {
+                let h_max = self.lagged_h_max(&lag, ta);
+                wanted = wanted.max((tb - ta) / h_max);
+                if (tb - ta) / h_max > MAX_SUBSTEPS {
+                    longest = longest.min(ta + MAX_SUBSTEPS * h_max);
+                }
+            }
+        }
+        if wanted > MAX_SUBSTEPS {
+            Err(TooStiff {
+                step: h,
+                wanted,
+                longest,
+            })
+        } else {
+            Ok(())
         }
     }
 
@@ -609,6 +708,32 @@ impl Plant {
     /// after which the exact constant-pressure motion takes over, so a long step stays cheap.
     fn step_lagged(&mut self, target: f64, f_ext: f64, h: f64, budget: &mut usize) {
         let prm = self.params;
+        let Some((lag, cuts, t_settle)) = self.lag_pieces(target, h) else {
+            return;
+        };
+        for piece in cuts.windows(2) {
+            let (ta, tb) = (piece[0], piece[1]);
+            if tb <= ta {
+                continue;
+            }
+            let high = lag.pressure(0.5 * (ta + tb)) > prm.p0;
+            if ta >= t_settle {
+                self.hold(target, high, f_ext, tb - ta, budget);
+            } else {
+                self.integrate_lagged(&lag, high, f_ext, ta, tb, budget);
+            }
+        }
+        self.state.p = lag.pressure(h);
+    }
+
+    /// The pressure lag of a step of `h` toward `target` and the cuts of the step into pieces:
+    /// where the pressure crosses p0 and where it has settled (the third value), after which the
+    /// motion is at constant pressure. `None` when no pressure lag moves the pressure.
+    fn lag_pieces(&self, target: f64, h: f64) -> Option<(Lag, [f64; 4], f64)> {
+        let prm = self.params;
+        if !(prm.tau_p > 0.0 && self.state.p != target) {
+            return None;
+        }
         let lag = Lag {
             target,
             dp: self.state.p - target,
@@ -626,19 +751,19 @@ impl Plant {
         if cuts[1] > cuts[2] {
             cuts.swap(1, 2);
         }
-        for piece in cuts.windows(2) {
-            let (ta, tb) = (piece[0], piece[1]);
-            if tb <= ta {
-                continue;
-            }
-            let high = lag.pressure(0.5 * (ta + tb)) > prm.p0;
-            if ta >= t_settle {
-                self.hold(target, high, f_ext, tb - ta, budget);
-            } else {
-                self.integrate_lagged(&lag, high, f_ext, ta, tb, budget);
-            }
-        }
-        self.state.p = lag.pressure(h);
+        Some((lag, cuts, t_settle))
+    }
+
+    /// The longest Magnus sub-step the stiffness bound allows on a piece of a lagged step that
+    /// starts at `ta`: the damping rate per mass at its worst over the piece's pressures.
+    fn lagged_h_max(&self, lag: &Lag, ta: f64) -> f64 {
+        let prm = self.params;
+        let b_max = [lag.target, lag.pressure(ta)]
+            .iter()
+            .map(|&p| prm.damping(p, true).max(prm.damping(p, false)))
+            .fold(0.0, f64::max)
+            / prm.mass();
+        (MAGNUS_STEP_PER_TAU * lag.tau).min(MAGNUS_STIFFNESS * (lag.tau / b_max).sqrt())
     }
 
     /// Integrates over `[ta, tb]` of the step, on which p stays on the spring branch `high`.
@@ -659,20 +784,10 @@ impl Plant {
             (prm.k20, prm.k21)
         };
         let split = prm.damping_rule == DampingRule::VelocitySign;
-        let b_max = [lag.target, lag.pressure(ta)]
-            .iter()
-            .map(|&p| prm.damping(p, true).max(prm.damping(p, false)))
-            .fold(0.0, f64::max)
-            / m;
-        let h_max =
-            (MAGNUS_STEP_PER_TAU * lag.tau).min(MAGNUS_STIFFNESS * (lag.tau / b_max).sqrt());
+        let substeps = Substeps::new(ta, tb, self.lagged_h_max(lag, ta));
         let mut t = ta;
         while t < tb {
-            let n = ((tb - t) / h_max).ceil().min(MAX_SUBSTEPS);
-            let (mut s, mut next) = ((tb - t) / n, t + (tb - t) / n);
-            if !(n > 1.0 && next > t && next < tb) {
-                (s, next) = (tb - t, tb);
-            }
+            let (s, next) = substeps.next(t);
             if split {
                 let p = lag.pressure(t);
                 let y = self.state.y;
@@ -877,4 +992,54 @@ fn locate_reversal(flow: impl Fn(f64) -> Probe, dir: f64, hi: f64, guess: f64) -
         t = next;
     }
     hi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{MAX_SUBSTEPS, Substeps};
+
+    /// Walks the sub-steps of `[ta, tb]`: their number and their longest length.
+    fn walk(ta: f64, tb: f64, h_max: f64) -> (usize, f64) {
+        let substeps = Substeps::new(ta, tb, h_max);
+        let (mut t, mut count, mut longest) = (ta, 0, 0.0_f64);
+        while t < tb {
+            let (s, next) = substeps.next(t);
+            assert!(
+                next > t && next <= tb && s > 0.0,
+                "[{ta}, {tb}], h_max {h_max}: stuck at {t}"
+            );
+            (t, count, longest) = (next, count + 1, longest.max(s));
+        }
+        assert_eq!(t, tb);
+        (count, longest)
+    }
+
+    #[test]
+    fn substeps_keep_to_h_max_where_it_needs_few_enough() {
+        // The rig's lag (30 ms) and a stiffness bound of 70 us: ceil(1.2 s / 70 us) sub-steps.
+        let (count, longest) = walk(0.0, 1.2, 7e-5);
+        assert_eq!(count, (1.2_f64 / 7e-5).ceil() as usize);
+        assert!(longest <= 7e-5 * (1.0 + 1e-12), "{longest}");
+        let (count, _) = walk(0.25, 0.25 + 1e-3, 1.0);
+        assert_eq!(count, 1);
+    }
+
+    #[test]
+    fn substeps_are_at_most_max_substeps_however_small_h_max_is() {
+        // A stiffness bound that would ask for 1e12 sub-steps, one of 0 (an overflowing damping
+        // rate per mass), one below any time step and one on the longest piece: each takes
+        // MAX_SUBSTEPS, give or take the one that rounding can add. Cut to a millionth of what
+        // was left at each sub-step instead, as before, the 0 case took 2.2e7.
+        let cases = [
+            (0.0, 1e3, 1e-9),
+            (0.0, 40.0, 0.0),
+            (1.0, 2.0, 5e-324),
+            (0.0, f64::MAX, 1e150),
+        ];
+        for (ta, tb, h_max) in cases {
+            let (count, _) = walk(ta, tb, h_max);
+            let near = (count as f64 - MAX_SUBSTEPS).abs() <= 1.0;
+            assert!(near, "[{ta}, {tb}], h_max {h_max}: {count} sub-steps");
+        }
+    }
 }

@@ -536,3 +536,57 @@ fn edge_of_range_parameters_terminate() {
     };
     assert_eq!(feather.validate().unwrap_err().name, "m0");
 }
+
+#[test]
+fn steps_whose_stiffness_bound_asks_for_too_many_substeps_end_and_are_told_apart() {
+    // The fmu_plant fuzz target's slowest input: tau_p, K20 and the command at f64::MAX, then a
+    // step of f64::MAX. Its lagged piece asked for more Magnus sub-steps than MAX_SUBSTEPS, which
+    // were then cut to a millionth of what was left at each, about 1.4 s per step; now each piece
+    // takes about MAX_SUBSTEPS at most (the unit test of the sub-steps counts them).
+    let wild = PlantParams {
+        tau_p: f64::MAX,
+        k20: f64::MAX,
+        ..PlantParams::default()
+    };
+    assert_eq!(wild.validate(), Ok(()));
+    let mut plant = Plant::new(wild, 0.0, 0.0);
+    assert!(plant.check_step(f64::MAX, f64::MAX).is_err());
+    plant.step(f64::MAX, 0.0, f64::MAX);
+    assert!(plant.p().is_finite());
+
+    // A microgram on the rig's 30 ms lag: its damping rate per mass, about 1.5e13 1/s, bounds
+    // the sub-steps to 0.05 sqrt(tau_p M / B) = 2.2e-9 s, so the 1.2 s the pressure takes to
+    // settle would need about 5e8. Capped at 1e6, a 1 s step ends kilometres away, beyond the
+    // static equilibrium at p_max that bounds every contraction from rest. check_step refuses it
+    // and names the longest step that keeps to the bound; four such steps agree with sixteen
+    // shorter ones to 1e-9 m.
+    let microgram = PlantParams {
+        m0: 1e-9,
+        load: 0.0,
+        tau_p: 0.03,
+        ..PlantParams::default()
+    };
+    assert_eq!(microgram.validate(), Ok(()));
+    let p_cmd = 300e3;
+    let plant = Plant::new(microgram, 0.0, 0.0);
+    let err = plant.check_step(p_cmd, 1.0).unwrap_err();
+    assert!(err.wanted > 1e8 && err.wanted < 1e9, "{err}");
+    assert!(err.longest > 1e-3 && err.longest < 1e-2, "{err}");
+    assert!(err.to_string().contains("take steps of at most"), "{err}");
+    let mut capped = plant.clone();
+    capped.step(p_cmd, 0.0, 1.0);
+    let p = microgram.p_max;
+    let y_max = (microgram.force(p) - microgram.mass() * microgram.g) / microgram.spring(p);
+    assert!(capped.y().abs() > 1e3 * y_max, "{}", capped.y());
+    let steps = |n: usize| {
+        let mut run = plant.clone();
+        let h = 4.0 * err.longest / n as f64;
+        for _ in 0..n {
+            assert_eq!(run.check_step(p_cmd, h), Ok(()));
+            run.step(p_cmd, 0.0, h);
+        }
+        run.y()
+    };
+    let (long, short) = (steps(4), steps(16));
+    assert!((long - short).abs() < 1e-9, "{long} against {short}");
+}

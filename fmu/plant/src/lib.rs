@@ -248,9 +248,14 @@ impl Model for PamPlant {
         Ok(())
     }
 
+    /// A step the integrator would take less accurately than its stiffness bound asks is refused
+    /// before it changes anything (`Plant::check_step`), with the longest step that would do.
     fn do_step(&mut self, values: &mut Values, _time: f64, step: f64) -> Result<(), ModelError> {
+        let p_cmd = values.real(vr::p_cmd);
         self.plant
-            .step(values.real(vr::p_cmd), values.real(vr::F_ext), step);
+            .check_step(p_cmd, step)
+            .map_err(|e| ModelError::new(e.to_string()))?;
+        self.plant.step(p_cmd, values.real(vr::F_ext), step);
         Ok(())
     }
 
@@ -357,5 +362,29 @@ mod tests {
     fn table_defaults_are_the_model_defaults() {
         let values = Values::from_table(&VARIABLES);
         assert_eq!(read_setup(&values), Setup::NOMINAL);
+    }
+
+    #[test]
+    fn a_step_too_long_for_the_integrator_fails_before_it_changes_anything() {
+        // A microgram on the rig's 30 ms lag (the plant model's tests give the figures): a 1 s
+        // step would need about 5e8 sub-steps, a 1 ms one keeps to the bound.
+        let mut values = Values::from_table(&VARIABLES);
+        values.set_real(vr::m0, 1e-9);
+        values.set_real(vr::load, 0.0);
+        values.set_real(vr::tau_p, 0.03);
+        values.set_real(vr::p_cmd, 300e3);
+        let mut plant = PamPlant::new();
+        plant.plant = build(&values).unwrap();
+        let before = plant.plant.state();
+        let err = plant.do_step(&mut values, 0.0, 1.0).unwrap_err();
+        assert!(err.message.contains("sub-steps"), "{}", err.message);
+        assert!(
+            err.message.contains("take steps of at most"),
+            "{}",
+            err.message
+        );
+        assert_eq!(plant.plant.state(), before);
+        assert!(plant.do_step(&mut values, 0.0, 1e-3).is_ok());
+        assert_ne!(plant.plant.state(), before);
     }
 }
