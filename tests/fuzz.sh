@@ -83,7 +83,9 @@ if [ $# -gt 0 ]; then targets=("$@"); else mapfile -t targets < <(cargo +nightly
 # One libFuzzer process per core. With fewer targets than cores, each target gets several
 # (workers) on its one corpus folder: libFuzzer reloads the folder from time to time, so the
 # workers share what they find and their executions add up, FUZZ_RUNS being shared out.
-jobs="$(nproc 2>/dev/null || echo 1)"
+# (nproc also obeys OpenMP's thread limits, which say nothing of processes: dask's workers, for
+# one, set OMP_NUM_THREADS=1 in the process that starts them.)
+jobs="$(env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc 2>/dev/null || echo 1)"
 if [ ${#targets[@]} -lt "$jobs" ]; then workers=$((jobs / ${#targets[@]})); else workers=1; fi
 workers="${FUZZ_WORKERS:-$workers}"
 per_batch=$((jobs / workers))

@@ -96,7 +96,8 @@ def run_script(layout: Path, *targets: str, **env: str) -> subprocess.CompletedP
         "TMPDIR": str(layout),
         **env,
     }
-    for key in ("FUZZ_RUNS", "FUZZ_SECONDS", "FUZZ_WORKERS", "FUZZ_TIMEOUT"):
+    for key in ("FUZZ_RUNS", "FUZZ_SECONDS", "FUZZ_WORKERS", "FUZZ_TIMEOUT", "OMP_NUM_THREADS",
+                "OMP_THREAD_LIMIT"):
         if key not in env:
             full.pop(key, None)
     # In a session of its own, so that a script that hangs is stopped with every fuzzer it started.
@@ -144,10 +145,14 @@ def test_runs_are_shared_out_and_add_up(layout: Path) -> None:
     assert sorted(int(x[len("-runs=") :]) for a in args for x in a if x.startswith("-runs=")) == [2, 2, 3]
 
 
-def test_a_target_alone_gets_every_core(layout: Path) -> None:
+@pytest.mark.parametrize("openmp", [{}, {"OMP_NUM_THREADS": "1", "OMP_THREAD_LIMIT": "1"}],
+                         ids=["plain", "openmp-limited"])
+def test_a_target_alone_gets_every_core(layout: Path, openmp: dict[str, str]) -> None:
+    # OpenMP's limits, which nproc obeys, say nothing of processes; a dask cluster started in the
+    # same Python process sets OMP_NUM_THREADS=1 in its environment.
     add_fuzzer(layout, "ok", FINISHES)
     cores = len(os.sched_getaffinity(0))
-    done = run_script(layout, "ok", FUZZ_RUNS="1000")
+    done = run_script(layout, "ok", FUZZ_RUNS="1000", **openmp)
     assert done.returncode == 0, done.stdout + done.stderr
     assert len(recorded_args(layout)) == cores
     if cores > 1:
