@@ -584,6 +584,22 @@ impl Plant {
         if !(h > 0.0 && h.is_finite()) {
             return Ok(());
         }
+        // Every pressure of a lagged step lies between the command, within [p_min, p_max], and
+        // the pressure now, and the damping is affine in p, so the bound at those three ends is
+        // the shortest sub-step any piece can ask for. A step of at most half the cap of those
+        // (the half covers rounding) needs no closer look: every rig's step ends here.
+        if self.params.tau_p > 0.0 {
+            let prm = &self.params;
+            let shortest = self.h_max_over(&[prm.p_min, prm.p_max, self.state.p]);
+            if h / shortest <= 0.5 * MAX_SUBSTEPS {
+                return Ok(());
+            }
+        }
+        self.check_pieces(p_cmd, h)
+    }
+
+    /// [`Plant::check_step`] piece by piece.
+    fn check_pieces(&self, p_cmd: f64, h: f64) -> Result<(), TooStiff> {
         let Some((lag, cuts, t_settle)) = self.lag_pieces(self.params.saturate(p_cmd), h) else {
             return Ok(());
         };
@@ -757,13 +773,19 @@ impl Plant {
     /// The longest Magnus sub-step the stiffness bound allows on a piece of a lagged step that
     /// starts at `ta`: the damping rate per mass at its worst over the piece's pressures.
     fn lagged_h_max(&self, lag: &Lag, ta: f64) -> f64 {
+        self.h_max_over(&[lag.target, lag.pressure(ta)])
+    }
+
+    /// The longest Magnus sub-step the stiffness bound allows where the pressure stays between
+    /// the least and the greatest of `pressures` (the damping is affine in p).
+    fn h_max_over(&self, pressures: &[f64]) -> f64 {
         let prm = self.params;
-        let b_max = [lag.target, lag.pressure(ta)]
+        let b_max = pressures
             .iter()
             .map(|&p| prm.damping(p, true).max(prm.damping(p, false)))
             .fold(0.0, f64::max)
             / prm.mass();
-        (MAGNUS_STEP_PER_TAU * lag.tau).min(MAGNUS_STIFFNESS * (lag.tau / b_max).sqrt())
+        (MAGNUS_STEP_PER_TAU * prm.tau_p).min(MAGNUS_STIFFNESS * (prm.tau_p / b_max).sqrt())
     }
 
     /// Integrates over `[ta, tb]` of the step, on which p stays on the spring branch `high`.
@@ -996,7 +1018,7 @@ fn locate_reversal(flow: impl Fn(f64) -> Probe, dir: f64, hi: f64, guess: f64) -
 
 #[cfg(test)]
 mod tests {
-    use super::{MAX_SUBSTEPS, Substeps};
+    use super::{MAX_SUBSTEPS, Plant, PlantParams, Substeps};
 
     /// Walks the sub-steps of `[ta, tb]`: their number and their longest length.
     fn walk(ta: f64, tb: f64, h_max: f64) -> (usize, f64) {
@@ -1012,6 +1034,57 @@ mod tests {
         }
         assert_eq!(t, tb);
         (count, longest)
+    }
+
+    #[test]
+    fn the_quick_check_passes_only_steps_the_piecewise_check_passes() {
+        // Random plants, states (pressures inside and far outside [p_min, p_max]), commands and
+        // steps around the cap: wherever check_step answers without cutting the step into
+        // pieces, check_pieces agrees, and the two agree on every step.
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut unit = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1_u64 << 53) as f64
+        };
+        let (mut quick, mut refused) = (0, 0);
+        for _ in 0..20_000 {
+            let prm = PlantParams {
+                m0: 10_f64.powf(-12.0 + 12.0 * unit()),
+                load: 0.0,
+                tau_p: 10_f64.powf(-4.0 + 5.0 * unit()),
+                b11: 0.1 * unit(),
+                b21: 0.1 * unit(),
+                ..PlantParams::default()
+            };
+            assert_eq!(prm.validate(), Ok(()));
+            let mut plant = Plant::new(prm, 0.0, 0.0);
+            let mut state = plant.state();
+            state.p = -2e6 + 1e7 * unit();
+            plant.set_state(state);
+            let p_cmd = -1e6 + 3e6 * unit();
+            let h = 10_f64.powf(-6.0 + 9.0 * unit());
+            let full = plant.check_pieces(p_cmd, h);
+            assert_eq!(
+                plant.check_step(p_cmd, h),
+                full,
+                "{prm:?}, p {}, p_cmd {p_cmd}, h {h}",
+                state.p
+            );
+            let shortest = plant.h_max_over(&[prm.p_min, prm.p_max, state.p]);
+            if h / shortest <= 0.5 * MAX_SUBSTEPS {
+                quick += 1;
+            }
+            if full.is_err() {
+                refused += 1;
+            }
+        }
+        // Both answers occur often enough for the agreement to mean something.
+        assert!(
+            quick > 2_000 && refused > 2_000,
+            "{quick} quick, {refused} refused"
+        );
     }
 
     #[test]
