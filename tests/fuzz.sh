@@ -78,6 +78,8 @@ echo "fuzz: build took $((SECONDS - build_start)) s"
 [ -f target/fmu/PamPlant.fmu ] || cargo run --release -p fmu-pack
 # Where cargo-fuzz puts the fuzzers it built.
 HOST="$(rustc +nightly -vV | sed -n 's/^host: //p')"
+# What every fuzzer process gets besides its limits, dictionary and folders.
+FUZZER_ARGS=(-timeout="$TIMEOUT" -rss_limit_mb=2048 -print_final_stats=1)
 
 if [ $# -gt 0 ]; then targets=("$@"); else mapfile -t targets < <(cargo +nightly fuzz list --fuzz-dir "$DIR"); fi
 # One libFuzzer process per core. With fewer targets than cores, each target gets several
@@ -91,6 +93,12 @@ workers="${FUZZ_WORKERS:-$workers}"
 per_batch=$((jobs / workers))
 [ "$per_batch" -ge 1 ] || per_batch=1
 [ "$workers" = 1 ] || LIMIT_TEXT="$LIMIT_TEXT, $workers processes per target"
+
+# final_line LOG: the last status line of a finished libFuzzer log, as "N runs, cov: ...":
+# executions, coverage (cov: edges, ft: features), corpus.
+final_line() {
+    sed -n 's/^#\([0-9]*\)[[:space:]]*DONE[[:space:]]*/\1 runs, /p' "$1"
+}
 
 # fuzz_one TARGET: runs it for the set time; prints its executions and coverage, or the end of
 # its log when it failed.
@@ -106,10 +114,8 @@ fuzz_one() {
         return
     fi
     if cargo +nightly fuzz run "${FLAGS[@]}" "$t" "$DIR/run/$t" "$DIR/corpus/$t" -- \
-        "${LIMITS[@]}" -timeout="$TIMEOUT" -rss_limit_mb=2048 -print_final_stats=1 \
-        "${dict[@]}" >"$log" 2>&1; then
-        # The last status line: executions, coverage (cov: edges, ft: features), corpus.
-        sed -n 's/^#\([0-9]*\)[[:space:]]*DONE[[:space:]]*/\1 runs, /p' "$log" | sed "s/^/fuzz: $t: /"
+        "${LIMITS[@]}" "${FUZZER_ARGS[@]}" "${dict[@]}" >"$log" 2>&1; then
+        final_line "$log" | sed "s/^/fuzz: $t: /"
     else
         echo "fuzz: $t FAILED; the input is in $DIR/artifacts/$t, the log ends:"
         tail -40 "$log"
@@ -139,9 +145,8 @@ fuzz_workers() {
             if [ "$k" = 1 ]; then runs=$((runs + FUZZ_RUNS % workers)); fi
             limits=(-runs="$runs" -max_total_time="$SECONDS_PER_TARGET")
         fi
-        "$bin" -artifact_prefix="$DIR/artifacts/$t/" "${limits[@]}" -timeout="$TIMEOUT" \
-            -rss_limit_mb=2048 -print_final_stats=1 "$@" "$DIR/run/$t" "$DIR/corpus/$t" \
-            >"$log" 2>&1 &
+        "$bin" -artifact_prefix="$DIR/artifacts/$t/" "${limits[@]}" "${FUZZER_ARGS[@]}" "$@" \
+            "$DIR/run/$t" "$DIR/corpus/$t" >"$log" 2>&1 &
         pids+=($!)
         logs+=("$log")
     done
@@ -169,12 +174,12 @@ fuzz_workers() {
         tail -40 "$failed_log"
         return 1
     fi
-    local total=0 n
+    local total=0 line
     for k in "${!logs[@]}"; do
-        n="$(sed -n 's/^#\([0-9]*\)[[:space:]]*DONE.*/\1/p' "${logs[$k]}")"
-        total=$((total + ${n:-0}))
-        sed -n 's/^#\([0-9]*\)[[:space:]]*DONE[[:space:]]*/\1 runs, /p' "${logs[$k]}" |
-            sed "s/^/fuzz: $t, process $((k + 1)) of $workers: /"
+        line="$(final_line "${logs[$k]}")"
+        [ -n "$line" ] || continue
+        total=$((total + ${line%% *}))
+        echo "fuzz: $t, process $((k + 1)) of $workers: $line"
     done
     echo "fuzz: $t: $total runs in all"
 }
