@@ -2,6 +2,8 @@
 //! export layer as the real FMUs) panics inside `fmi2DoStep` on a given input. Loaded as a shared
 //! object like any FMU, it must leave the host running, answer fmi2Fatal with a log message, and
 //! answer fmi2Error to every later call on that instance; fmi2FreeInstance must still release it.
+//! Through FMI 2.0 and FMI 3.0 alike, the host's stderr stays clean and the instance's log gets
+//! the message.
 
 #![deny(clippy::undocumented_unsafe_blocks)]
 
@@ -236,32 +238,18 @@ fn a_panic_in_another_thread_is_contained_too() {
     assert_eq!(statuses, [FATAL, OK, FATAL, OK]);
 }
 
-/// Set in the child process of the test below.
+/// Set in the child process of the tests below.
 const CHILD: &str = "PANIC_TEST_CHILD";
 
-#[test]
-fn a_panic_prints_nothing_on_the_host_stderr_and_its_message_goes_to_the_log() {
-    // The FMU's panic hook is that of the FMU's own standard library; what the host sees on its
-    // stderr (file descriptor 2, which the FMU's copy would write to) needs a process of its own:
-    // this test binary again, running only this test.
-    if std::env::var_os(CHILD).is_some() {
-        let dir = tempfile::tempdir().expect("temp dir");
-        let fmu = panicking_fmu(dir.path());
-        let inst = fmu.initialized("child");
-        assert_eq!(inst.set_real(U, PANIC_INPUT), OK);
-        assert_eq!(inst.step(0.0, 0.01), FATAL);
-        for m in inst.capture().take() {
-            println!("logged {}: {}", status_name(m.status), m.text);
-        }
-        inst.free();
-        return;
-    }
+/// Runs this test binary again as a child with only the test `name`, and checks what a host sees:
+/// nothing of the panic on its stderr (file descriptor 2, which the FMU's own copy of the standard
+/// library would write to), and on its stdout, where the child prints what it logged as
+/// `logged <status>: <text>`, exactly one `fatal` message from `function` that gives the panic's
+/// text and where the model panicked. The FMU's panic hook is that of the FMU's standard library,
+/// so only a process of its own shows what reaches the host's stderr.
+fn in_a_child_the_panic_is_logged_not_printed(name: &str, fatal: &str, function: &str) {
     let out = std::process::Command::new(std::env::current_exe().expect("test binary"))
-        .args([
-            "--exact",
-            "a_panic_prints_nothing_on_the_host_stderr_and_its_message_goes_to_the_log",
-        ])
-        .args(["--nocapture", "--test-threads=1"])
+        .args(["--exact", name, "--nocapture", "--test-threads=1"])
         .env(CHILD, "1")
         .output()
         .expect("run the child");
@@ -275,18 +263,71 @@ fn a_panic_prints_nothing_on_the_host_stderr_and_its_message_goes_to_the_log() {
         "the host's stderr got: {stderr}"
     );
     // libtest prints the test's name on the line where the child's output begins.
+    let tag = format!("logged {fatal}: ");
     let logged: Vec<&str> = stdout
         .lines()
-        .filter_map(|l| l.find("logged fmi2Fatal: ").map(|at| &l[at..]))
+        .filter_map(|l| l.find(&tag).map(|at| &l[at..]))
         .collect();
     assert_eq!(logged.len(), 1, "one fatal message: {stdout}");
     let line = logged[0];
     assert!(
-        line.contains("fmi2DoStep: internal error") && line.contains(PANIC_TEXT),
+        line.contains(&format!("{function}: internal error")) && line.contains(PANIC_TEXT),
         "{line}"
     );
     assert!(
         line.contains("(at ") && line.contains("lib.rs:"),
         "the message names where the model panicked: {line}"
     );
+}
+
+#[test]
+fn a_panic_prints_nothing_on_the_host_stderr_and_its_message_goes_to_the_log() {
+    const NAME: &str = "a_panic_prints_nothing_on_the_host_stderr_and_its_message_goes_to_the_log";
+    if std::env::var_os(CHILD).is_none() {
+        return in_a_child_the_panic_is_logged_not_printed(NAME, "fmi2Fatal", "fmi2DoStep");
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let fmu = panicking_fmu(dir.path());
+    let inst = fmu.initialized("child");
+    assert_eq!(inst.set_real(U, PANIC_INPUT), OK);
+    assert_eq!(inst.step(0.0, 0.01), FATAL);
+    for m in inst.capture().take() {
+        println!("logged {}: {}", status_name(m.status), m.text);
+    }
+    inst.free();
+}
+
+// The suite's FMI 3.0 importer loads `x86_64-linux` binaries only; under Wine the suite checks the
+// FMI 2.0 entry points of the same guard.
+#[cfg(not(windows))]
+#[test]
+fn through_fmi3_a_panic_prints_nothing_on_the_host_stderr_and_its_message_goes_to_the_log() {
+    const NAME: &str =
+        "through_fmi3_a_panic_prints_nothing_on_the_host_stderr_and_its_message_goes_to_the_log";
+    use fmi2_export::Model;
+    use fmu_conformance::fmi3::{FATAL3, Fmu3, OK3, pack_fmu3};
+    if std::env::var_os(CHILD).is_none() {
+        return in_a_child_the_panic_is_logged_not_printed(NAME, "fmi3Fatal", "fmi3DoStep");
+    }
+    let so: PathBuf = built_library("panicking_fmu");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let xml = fmi2_export::model_description3(<panicking_fmu::Panicking as Model>::INFO);
+    let path = pack_fmu3(&so, &xml, dir.path()).unwrap_or_else(|e| panic!("{e}"));
+    let fmu = Fmu3::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let inst = fmu
+        .instantiate("child", false)
+        .unwrap_or_else(|m| panic!("{m:?}"));
+    assert_eq!(inst.enter(0.0, None), OK3);
+    assert_eq!(inst.exit(), OK3);
+    assert_eq!(inst.set_reals(&[U], &[PANIC_INPUT]), OK3);
+    assert_eq!(inst.step(0.0, 0.01), Err(FATAL3));
+    for (status, _, text) in inst.capture().take() {
+        let name = if status == FATAL3 {
+            "fmi3Fatal"
+        } else {
+            "another status"
+        };
+        println!("logged {name}: {text}");
+    }
+    inst.free();
 }
