@@ -10,11 +10,12 @@
 //!
 //! Memory bound: after the first minute (instances, allocator arenas and each thread's trajectory
 //! buffers in place) the mean resident memory of the last third of the samples may not exceed that
-//! of the first third by more than 16 MiB: over the thousand runs of ten minutes that is a leak of
-//! about 16 KB per run, or of any chunk at all per step (32 B x 200 000 steps = 6.4 MB per run).
+//! of the first third by more than 16 MiB: over the 1 163 runs of the first ten-minute run that is
+//! a leak of about 14 KB per run (over the 12 766 runs of the last, on a faster host, 1.3 KB), or
+//! of any chunk at all per step (32 B x 200 000 steps = 6.4 MB per run).
 //! Single samples are noisy: each run allocates and frees a 4.8 MB trajectory per thread, so the
-//! resident memory of 24 loops moved between 195 and 220 MiB, without trend, in the run measured;
-//! the means of thirds average that out (204.0 and 208.4 MiB there).
+//! resident memory of 24 loops moved between 193 and 225 MiB, without trend, in the last run
+//! measured; the means of thirds average that out (211.7 and 210.1 MiB there).
 
 mod common;
 
