@@ -14,13 +14,19 @@ use std::ptr::{null, null_mut};
 use fmu_conformance::{ERROR, FATAL, Fmu, OK, built_library, pack_fmu, status_name, sys};
 use panicking_fmu::{PANIC_INPUT, PANIC_TEXT, U, X};
 
-fn panicking_fmu(dir: &std::path::Path) -> Fmu {
+/// The panicking test FMU's library, built beside this test executable.
+fn panicking_library() -> PathBuf {
     let so: PathBuf = built_library("panicking_fmu");
     assert!(
         so.is_file(),
         "{} is missing: run `cargo build --release -p panicking-fmu` first",
         so.display()
     );
+    so
+}
+
+fn panicking_fmu(dir: &std::path::Path) -> Fmu {
+    let so = panicking_library();
     let path =
         pack_fmu(&so, &panicking_fmu::model_description(), dir).unwrap_or_else(|e| panic!("{e}"));
     Fmu::load(&path).unwrap_or_else(|e| panic!("{e}"))
@@ -309,7 +315,7 @@ fn through_fmi3_a_panic_prints_nothing_on_the_host_stderr_and_its_message_goes_t
     if std::env::var_os(CHILD).is_none() {
         return in_a_child_the_panic_is_logged_not_printed(NAME, "fmi3Fatal", "fmi3DoStep");
     }
-    let so: PathBuf = built_library("panicking_fmu");
+    let so = panicking_library();
     let dir = tempfile::tempdir().expect("temp dir");
     let xml = fmi2_export::model_description3(<panicking_fmu::Panicking as Model>::INFO);
     let path = pack_fmu3(&so, &xml, dir.path()).unwrap_or_else(|e| panic!("{e}"));
