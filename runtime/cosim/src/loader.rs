@@ -428,6 +428,20 @@ impl Fmu {
         }
     }
 
+    /// The co-simulation library of this platform and the `fmuResourceLocation` an FMI 2.0
+    /// instance of it is given; `None` for FMI 3.0.
+    pub fn fmi2_library(&self) -> Option<(PathBuf, String)> {
+        match &self.import {
+            Import::Fmi2 { import, .. } => Some((
+                import
+                    .archive_path()
+                    .join(import.shared_lib_path(&self.identifier).ok()?),
+                import.canonical_resource_path_string(),
+            )),
+            Import::Fmi3 { .. } => None,
+        }
+    }
+
     /// The co-simulation model identifier (the library's name).
     pub fn model_identifier(&self) -> &str {
         &self.identifier

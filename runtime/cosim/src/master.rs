@@ -524,6 +524,77 @@ pub struct System<'f> {
     store: [usize; 3],
 }
 
+/// A system's run as plain FMI 2.0 co-simulation calls ([`System::plain_fmi2`]). A master
+/// that makes them: instantiates every instance (not visible, logging off), sets its start
+/// values, calls `fmi2SetupExperiment` (no tolerance, the stop time defined) and
+/// `fmi2EnterInitializationMode`, then `fmi2ExitInitializationMode` on each in order; at each
+/// communication point `start + n step` for `n` in `0..=steps` makes the exchange's calls in
+/// order, then (but after the last point) `fmi2DoStep` on each instance in order. A point is
+/// recorded when `n` is a multiple of `record_every` or the last. The values exchanged live in
+/// one array of `slots` Reals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlainRun {
+    /// Start time \[s\].
+    pub start: f64,
+    /// Stop time \[s\].
+    pub stop: f64,
+    /// Communication step \[s\].
+    pub step: f64,
+    /// Communication steps.
+    pub steps: u64,
+    /// Every how many points one is recorded.
+    pub record_every: u64,
+    /// The instances, in the order of their steps.
+    pub instances: Vec<PlainInstance>,
+    /// Length of the array of exchanged values.
+    pub slots: usize,
+    /// The exchange at a communication point, in order.
+    pub calls: Vec<PlainCall>,
+}
+
+/// One instance of a [`PlainRun`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlainInstance {
+    /// Instance name.
+    pub name: String,
+    /// The co-simulation library of this platform.
+    pub library: PathBuf,
+    /// The GUID.
+    pub token: String,
+    /// `fmuResourceLocation`, a `file:` URI.
+    pub resources: String,
+    /// (value reference, value) set before initialization.
+    pub start_values: Vec<(u32, f64)>,
+}
+
+/// One call of a [`PlainRun`]'s exchange.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlainCall {
+    /// `fmi2GetReal` into the array from `at`: of the first `every` of `vrs` at every point,
+    /// of all of them at a recorded point; no call when that is none.
+    Get {
+        /// Index in [`PlainRun::instances`].
+        instance: usize,
+        /// First position in the array.
+        at: usize,
+        /// Value references: those read at every point, then those read for the record.
+        vrs: Vec<u32>,
+        /// How many of `vrs` are read at every point.
+        every: usize,
+    },
+    /// The copies (from, to) within the array, then `fmi2SetReal` of `vrs` from `at`.
+    Set {
+        /// Index in [`PlainRun::instances`].
+        instance: usize,
+        /// First position in the array.
+        at: usize,
+        /// Value references.
+        vrs: Vec<u32>,
+        /// Positions (from, to) copied before the set.
+        copies: Vec<(usize, usize)>,
+    },
+}
+
 /// Where [`System::build`] finds the FMU of a component path.
 pub trait FmuSource<'f> {
     /// The loaded FMU for `path`.
@@ -635,6 +706,79 @@ impl<'f> System<'f> {
         self.steps / self.record_every
             + 1
             + u64::from(!self.steps.is_multiple_of(self.record_every))
+    }
+
+    /// The run as the plain FMI 2.0 calls it makes, for a master outside this library to make
+    /// the same ones (the benchmark's loop in C, which shows what the FMUs cost when the master
+    /// costs next to nothing). `None` unless every component is an FMI 2.0 co-simulation
+    /// instance whose start values and exchanged values are all Reals.
+    pub fn plain_fmi2(&self) -> Option<PlainRun> {
+        let mut instances = Vec::with_capacity(self.comps.len());
+        for c in &self.comps {
+            if c.interface != Interface::CoSimulation {
+                return None;
+            }
+            let (library, resources) = c.fmu.fmi2_library()?;
+            let start_values = c
+                .params
+                .iter()
+                .map(|(_, p)| match p {
+                    Param::Real(vr, x) => Some((*vr, *x)),
+                    _ => None,
+                })
+                .collect::<Option<Vec<_>>>()?;
+            instances.push(PlainInstance {
+                name: c.name.clone(),
+                library,
+                token: c.fmu.instantiation_token().to_owned(),
+                resources,
+                start_values,
+            });
+        }
+        let p = &self.program;
+        let calls = p
+            .ops
+            .iter()
+            .map(|op| match *op {
+                Op::Get {
+                    comp,
+                    wire: Wire::Real,
+                    vrs,
+                    every,
+                    all,
+                    at,
+                } => Some(PlainCall::Get {
+                    instance: comp,
+                    at,
+                    vrs: p.vrs[vrs..vrs + all].to_vec(),
+                    every,
+                }),
+                Op::Set {
+                    comp,
+                    wire: Wire::Real,
+                    vrs,
+                    n,
+                    at,
+                    copies,
+                } => Some(PlainCall::Set {
+                    instance: comp,
+                    at,
+                    vrs: p.vrs[vrs..vrs + n].to_vec(),
+                    copies: p.copies[copies.0..copies.1].to_vec(),
+                }),
+                _ => None,
+            })
+            .collect::<Option<Vec<_>>>()?;
+        Some(PlainRun {
+            start: self.start,
+            stop: self.stop,
+            step: self.step,
+            steps: self.steps,
+            record_every: self.record_every,
+            instances,
+            slots: self.store[Wire::Real.index()],
+            calls,
+        })
     }
 
     /// Component instance names in the order the exchange first reads or sets them.

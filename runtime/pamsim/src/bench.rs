@@ -7,7 +7,11 @@
 //! - **pamsim**: the packed FMUs through [`System::run`], the FMI 2.0 ones and, beside them, the
 //!   FMI 3.0 ones (`target/fmu3`, the same binaries through the FMI 3.0 API, the controllers
 //!   exchanging in Event Mode), which must end on the same bits;
-//! - **fmpy**: the `FMU2Slave` loop of the test suite (`tests/bench_fmpy.py`), NDOTS only.
+//! - **fmpy**: the `FMU2Slave` loop of the test suite (`tests/bench_fmpy.py`), NDOTS only;
+//! - **bare C master**: pamsim's FMI 2.0 calls of each loop, in pamsim's order, made by a C
+//!   program through the libraries' function pointers and nothing else ([`bare`]). It must end
+//!   on pamsim's bits. Its time over direct is what the FMUs cost when the master costs next to
+//!   nothing, the least any master allows with these FMUs.
 //!
 //! Each run is split into its setup (direct: the controller design; pamsim and fmpy: a run of one
 //! step, which instantiates, initializes and synthesises) and its stepping, the rest. The ratios
@@ -49,6 +53,7 @@ use fmi_cosim::master::{System, load_fmus};
 use fmi_cosim::record::{CsvRecorder, MemoryRecorder, NoRecorder};
 use fmi_cosim::scenario::{Scenario, Value};
 
+pub mod bare;
 pub mod instructions;
 pub mod scaling;
 pub use instructions::instructions_per_step;
@@ -272,6 +277,8 @@ pub struct LoopBench {
     /// Through pamsim with PamPlant as Model Exchange under pamsim's integrator (NDOTS, when
     /// the packed PamPlant has that interface).
     pub pamsim_me: Option<Way>,
+    /// pamsim's FMI 2.0 calls made by the bare master in C ([`bare`]), or why not run.
+    pub bare: Result<Way, String>,
 }
 
 /// Everything one benchmark run measured.
@@ -321,6 +328,8 @@ pub struct MasterLoop {
     pub pamsim: Way,
     /// Through fmpy's `FMU2Slave`, when run.
     pub fmpy: Option<Way>,
+    /// pamsim's calls made by the bare C master ([`bare`]), or why not run.
+    pub bare: Result<Way, String>,
 }
 
 /// Two instances of a C test FMU, `a.x -> b.u` and `b.y -> a.u` (`b.y` = 3 `b.u`, so `b` is
@@ -875,6 +884,12 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         fmu_dir: dir,
         stop: options.stop,
     };
+    let bare_exe = bare::build(scratch.path());
+    let plant_y = vr_of(&fmus, "PamPlant", "y").map(|vr| ("plant", vr));
+    let bare_plans: Vec<_> = loops
+        .iter()
+        .map(|l| bare_plan(&bare_exe, &l.full, l.controller, plant_y, scratch.path()))
+        .collect();
     let build = |c: CFmu| match &options.decay_dir {
         Some(d) => build_c_fmu(d, c, scratch.path()),
         None => Err("not asked for".to_owned()),
@@ -914,6 +929,18 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         ..Way::default()
     };
     let mut master_loop = chain_systems.as_ref().map(calls).unwrap_or_default();
+    let chain_b_x = vr_of(&loop_fmus, "Decay", "x").map(|vr| ("b", vr));
+    let chain_bare_plan = chain_systems
+        .as_ref()
+        .map(|(full, _)| bare_plan(&bare_exe, full, MASTER_LOOP, chain_b_x, scratch.path()));
+    let mut chain_bare = match &chain_bare_plan {
+        Some(Ok(_)) => Ok(Way {
+            calls_per_step: master_loop.calls_per_step,
+            ..Way::default()
+        }),
+        Some(Err(why)) => Err(why.clone()),
+        None => Err("the loop was not run".to_owned()),
+    };
     let mut feedback = feedback_systems.as_ref().map(|(f2, f3)| Feedback {
         fmi2: calls(f2),
         fmi3: calls(f3),
@@ -940,8 +967,17 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
             pamsim3: loops3.as_ref().map(|_| Way::default()),
             fmpy: None,
             pamsim_me: None,
+            bare: Ok(Way {
+                calls_per_step: Some(l.full.calls_per_step()),
+                ..Way::default()
+            }),
         })
         .collect();
+    for (result, plan) in results.iter_mut().zip(&bare_plans) {
+        if let Err(why) = plan {
+            result.bare = Err(why.clone());
+        }
+    }
     let mut csv = Timing::default();
     let mut every_step = Timing::default();
     let mut unrecorded = Timing::default();
@@ -961,11 +997,17 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         });
         let counted = round > 0;
         time_loops(&loops, loops3.as_deref(), &mut results, steps, counted)?;
+        time_bare(&bare_plans, &mut results, counted)?;
         if let Some(me) = &me_loop {
             time_model_exchange(me, &mut results, counted)?;
         }
         if let Some(systems) = &chain_systems {
             time_master_loop(systems, MASTER_LOOP, &mut master_loop, counted)?;
+            if let (Some(Ok(plan)), Ok(way)) = (&chain_bare_plan, &mut chain_bare)
+                && let Err(why) = time_bare_way(plan, MASTER_LOOP, &master_loop, way, counted)?
+            {
+                chain_bare = Err(why);
+            }
         }
         if let (Some((f2, f3)), Some(ways)) = (&feedback_systems, &mut feedback) {
             time_master_loop(f2, FEEDBACK_LOOP, &mut ways.fmi2, counted)?;
@@ -1052,6 +1094,7 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
             Ok(_) => Ok(MasterLoop {
                 pamsim: master_loop,
                 fmpy: fmpy_master_loop,
+                bare: chain_bare,
             }),
             Err(reason) => Err(reason),
         },
@@ -1117,6 +1160,90 @@ fn time_loops(
         }
     }
     Ok(())
+}
+
+/// The bare master's plan for `system` (`name` in file names and messages), which must end on
+/// `probe` (instance, value reference) as pamsim does, or why it cannot run through it.
+fn bare_plan(
+    exe: &Result<PathBuf, String>,
+    system: &System,
+    name: &str,
+    probe: Option<(&str, u32)>,
+    scratch: &Path,
+) -> Result<BarePlan, String> {
+    let exe = exe.clone()?;
+    let run = system
+        .plain_fmi2()
+        .ok_or("the loop is not plain FMI 2.0 co-simulation on Reals")?;
+    let (instance, vr) = probe.ok_or("no variable to compare")?;
+    let y_slot = bare::slot_of(&run, instance, vr)
+        .ok_or_else(|| format!("the loop reads no {instance} value of reference {vr}"))?;
+    let plan = scratch.join(format!("bare-{}.txt", name.replace([' ', '>', ','], "_")));
+    std::fs::write(&plan, bare::plan_text(&run)).map_err(|e| format!("{}: {e}", plan.display()))?;
+    Ok(BarePlan { exe, plan, y_slot })
+}
+
+/// The value reference of `variable` of the FMU of model `model` among `fmus`.
+fn vr_of(fmus: &[(PathBuf, Fmu)], model: &str, variable: &str) -> Option<u32> {
+    fmus.iter()
+        .find(|(_, f)| f.model_name() == model)
+        .and_then(|(_, f)| f.variable(variable))
+        .map(|v| v.vr)
+}
+
+/// What [`time_bare`] runs for one loop.
+struct BarePlan {
+    exe: PathBuf,
+    plan: PathBuf,
+    y_slot: usize,
+}
+
+/// One round of the bare master on each loop with a plan ([`time_bare_way`]); a bare master
+/// that fails leaves its row saying why.
+fn time_bare(
+    plans: &[Result<BarePlan, String>],
+    results: &mut [LoopBench],
+    counted: bool,
+) -> Result<(), BenchError> {
+    for (plan, result) in plans.iter().zip(results.iter_mut()) {
+        let (Ok(plan), Ok(way)) = (plan, &mut result.bare) else {
+            continue;
+        };
+        if let Err(why) = time_bare_way(plan, result.controller, &result.pamsim, way, counted)? {
+            result.bare = Err(why);
+        }
+    }
+    Ok(())
+}
+
+/// One run of the bare master on `plan` into `way`, checked to end on the final value of
+/// `pamsim`, the same loop's pamsim way (the same calls in the same order: the same bits); the
+/// time is kept when `counted`. `Ok(Err(why))` when the bare master failed.
+fn time_bare_way(
+    plan: &BarePlan,
+    name: &'static str,
+    pamsim: &Way,
+    way: &mut Way,
+    counted: bool,
+) -> Result<Result<(), String>, BenchError> {
+    let (elapsed, values) = match bare::run(&plan.exe, &plan.plan) {
+        Ok(run) => run,
+        Err(why) => return Ok(Err(why)),
+    };
+    let y = values.get(plan.y_slot).copied().unwrap_or(f64::NAN);
+    agree_ways(
+        name,
+        "pamsim",
+        "bare C master",
+        "final value",
+        pamsim.y_final,
+        y,
+    )?;
+    way.y_final = y;
+    if counted {
+        way.whole.runs.push(elapsed);
+    }
+    Ok(Ok(()))
 }
 
 /// One round of the NDOTS loop with the plant as Model Exchange, checked against the
@@ -1461,6 +1588,10 @@ pub fn table(report: &Report) -> String {
         let ways = [
             ("direct", Some(&l.direct)),
             ("pamsim", Some(&l.pamsim)),
+            (
+                "bare C master (pamsim's FMI 2.0 calls, nothing else)",
+                l.bare.as_ref().ok(),
+            ),
             ("pamsim FMI 3.0", l.pamsim3.as_ref()),
             ("fmpy", l.fmpy.as_ref()),
             ("pamsim, plant as Model Exchange", l.pamsim_me.as_ref()),
@@ -1474,7 +1605,11 @@ pub fn table(report: &Report) -> String {
     let mut skipped = None;
     match &report.master_loop {
         Ok(m) => {
-            for (name, way) in [("pamsim", Some(&m.pamsim)), ("fmpy", m.fmpy.as_ref())] {
+            for (name, way) in [
+                ("pamsim", Some(&m.pamsim)),
+                ("bare C master", m.bare.as_ref().ok()),
+                ("fmpy", m.fmpy.as_ref()),
+            ] {
                 if let Some(w) = way {
                     way_row(&mut s, &format!("{MASTER_LOOP} (master overhead)"), name, w);
                 }
@@ -1539,6 +1674,15 @@ pub fn table(report: &Report) -> String {
     }
     if let Err(reason) = &report.feedback {
         let _ = writeln!(s, "\nNo {FEEDBACK_LOOP} through FMI 2.0 and 3.0: {reason}.");
+    }
+    for l in &report.loops {
+        if let Err(reason) = &l.bare {
+            let _ = writeln!(
+                s,
+                "\nNo {} loop through the bare C master: {reason}.",
+                l.controller
+            );
+        }
     }
     if let Some(i) = &report.instructions {
         let _ = writeln!(s, "\nInstructions per step: {i}");
@@ -1631,6 +1775,14 @@ fn ratios(s: &mut String, report: &Report) {
                 ratio(f.stepping(), l.pamsim.stepping())
             );
         }
+        if let Ok(b) = &l.bare {
+            let _ = writeln!(
+                s,
+                "| {} bare C master / direct: the least any master allows with these FMUs | | {:.2} |",
+                l.controller,
+                ratio(b.stepping(), l.direct.stepping())
+            );
+        }
         if let Some(me) = &l.pamsim_me {
             let _ = writeln!(
                 s,
@@ -1678,6 +1830,7 @@ fn ratios(s: &mut String, report: &Report) {
     if let Ok(MasterLoop {
         pamsim,
         fmpy: Some(f),
+        ..
     }) = &report.master_loop
     {
         let _ = writeln!(
@@ -1738,6 +1891,9 @@ fn agreement(s: &mut String, report: &Report) {
     if report.loops.iter().any(|l| l.pamsim3.is_some()) {
         let _ = write!(s, ", pamsim FMI 3.0 with pamsim FMI 2.0 bit for bit");
     }
+    if report.loops.iter().any(|l| l.bare.is_ok()) {
+        let _ = write!(s, ", the bare C master with pamsim on the final y");
+    }
     if report.loops.iter().any(|l| l.fmpy.is_some()) {
         let _ = write!(s, ", fmpy on the final y of NDOTS");
     }
@@ -1752,6 +1908,7 @@ fn agreement(s: &mut String, report: &Report) {
     if let Ok(MasterLoop {
         fmpy: Some(f),
         pamsim,
+        ..
     }) = &report.master_loop
     {
         let _ = writeln!(

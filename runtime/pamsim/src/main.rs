@@ -109,7 +109,9 @@ every 10th step to CSV, the plant alone and the LMI synthesis, and the master's 
 instances of the C test FMU Decay (runtime/cosim/tests/data/decay.c, compiled with cc on PATH at
 run time; the row is skipped, saying why, without the checkout or cc) through pamsim and fmpy,
 and the same two with a feedback (b.y -> a.u) as Decay (FMI 2.0) and Decay3 (FMI 3.0, decay3.c,
-b in Event Mode), whose difference is what FMI 3.0 costs this master per step.
+b in Event Mode), whose difference is what FMI 3.0 costs this master per step. pamsim's FMI 2.0
+calls of each loop are also made by a bare master in C (carried in pamsim, compiled with cc at run
+time) that does nothing else: its time over direct is the least any master allows with these FMUs.
 Prints medians, ns per step and per FMI call (get, set, doStep), ratios and PASS or MISS per
 target: pamsim/direct <= 1.3 for each controller, fmpy/pamsim >= 50 (both on the stepping,
 setup excluded), 20 s with CSV < 0.1 s, synthesis < 50 ms. --instructions adds instructions per step of NDOTS through

@@ -10,7 +10,12 @@ mod common;
 
 use common::{fmu_dir, fmu3_dir, pamsim, workspace};
 use pam_model::Reference;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
+
+use fmi_cosim::loader::Fmu;
+use fmi_cosim::master::System;
 
 use pamsim::bench::{self, AGREEMENT, FmpyRunner, Options, QUICK_STOP};
 
@@ -92,6 +97,17 @@ fn direct_and_pamsim_agree_on_every_loop() {
             l.controller
         );
         assert_eq!(p3.whole.runs.len(), 1);
+        // The bare C master makes pamsim's FMI 2.0 calls in pamsim's order: the same bits.
+        let bare = l.bare.as_ref().expect("cc builds the bare master");
+        assert_eq!(
+            bare.y_final.to_bits(),
+            p.y_final.to_bits(),
+            "{}",
+            l.controller
+        );
+        assert_eq!(bare.calls_per_step, p.calls_per_step);
+        assert_eq!(bare.whole.runs.len(), 1);
+        assert!(bare.stepping() > Duration::ZERO, "{}", l.controller);
     }
     // The Decay chain ran through pamsim: b starts at x0 = 1 and is fed a.x > 0, so forward
     // Euler at k h = 2e-4 keeps it positive (decay.xml's defaults, decay.c's step).
@@ -99,6 +115,10 @@ fn direct_and_pamsim_agree_on_every_loop() {
     assert!(chain.pamsim.y_final > 0.0 && chain.pamsim.y_final < 1.0);
     assert_eq!(chain.pamsim.whole.runs.len(), 1);
     assert!(chain.fmpy.is_none());
+    // The bare C master makes pamsim's calls of the chain too, b.x read at the recorded points.
+    let chain_bare = chain.bare.as_ref().expect("cc builds the bare master");
+    assert_eq!(chain_bare.y_final.to_bits(), chain.pamsim.y_final.to_bits());
+    assert_eq!(chain_bare.calls_per_step, Some(4));
     // The feedback loop through both versions: a.x decays at k - 3 = 1/s and feeds b, so b.x
     // stays in (0, 1) as in the chain; the same arithmetic ends on the same bits. Per step, a
     // gets x, sets u and steps, b sets u, gets y and steps: 6 calls either way (FMI 3.0's Event
@@ -202,11 +222,14 @@ fn command_prints_the_table() {
     for row in [
         "| FMI calls / step | per FMI call |",
         "| two Decay FMUs, a.x -> b.u (master overhead) | pamsim |",
+        "| two Decay FMUs, a.x -> b.u (master overhead) | bare C master |",
         // A count (perf or callgrind) or the reason there is none.
         "Instructions per step: ",
         "| NDOTS | direct |",
         "| NDOTS | pamsim |",
         "| PID | pamsim |",
+        "| PID | bare C master (pamsim's FMI 2.0 calls, nothing else) |",
+        "| NDOTS bare C master / direct: the least any master allows with these FMUs |",
         "| NDOTS | pamsim FMI 3.0 |",
         "| NDOTS pamsim FMI 3.0 / FMI 2.0 |",
         "NDOTS stepping, pamsim FMI 3.0 / FMI 2.0",
@@ -261,6 +284,45 @@ fn instructions_add_up(table: &str) {
         fmi3[1],
         fmi2[1]
     );
+}
+
+/// A system of FMI 2.0 co-simulation instances has a plain FMI 2.0 form, with the calls
+/// [`System::calls_per_step`] counts (its gets and sets, and a step per instance); the same
+/// loop through the FMI 3.0 FMUs has none.
+#[test]
+fn only_an_fmi2_co_simulation_system_has_a_plain_form() {
+    for (dir, fmi2) in [(fmu_dir().to_owned(), true), (fmu3_dir(), false)] {
+        let fmus: Vec<(PathBuf, Fmu)> = pamsim::compare::FMU_FILES
+            .iter()
+            .map(|f| {
+                let path = dir.join(f);
+                let fmu = Fmu::load(&path).expect("a packed FMU");
+                (path, fmu)
+            })
+            .collect();
+        let scenario = pamsim::compare::scenario(
+            &dir,
+            "NdotsController.fmu",
+            BTreeMap::new(),
+            BTreeMap::new(),
+        );
+        let system =
+            System::build(&scenario, Path::new("plain form"), fmus.as_slice()).expect("built");
+        match system.plain_fmi2() {
+            Some(run) if fmi2 => {
+                let names: Vec<&str> = run.instances.iter().map(|i| i.name.as_str()).collect();
+                assert_eq!(names, ["reference", "controller", "plant"]);
+                assert_eq!(
+                    (run.calls.len() + run.instances.len()) as u64,
+                    system.calls_per_step()
+                );
+                assert_eq!(run.steps, system.steps());
+                assert!(run.instances.iter().all(|i| i.library.is_file()), "{run:?}");
+            }
+            None if !fmi2 => {}
+            other => panic!("{}: {other:?}", dir.display()),
+        }
+    }
 }
 
 #[test]
