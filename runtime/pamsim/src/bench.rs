@@ -728,22 +728,41 @@ pub fn build_c_fmu(source_dir: &Path, c: CFmu, into: &Path) -> Result<PathBuf, S
     std::fs::create_dir_all(&binaries)
         .and_then(|()| std::fs::copy(&xml, fmu.join("modelDescription.xml")))
         .map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let library = binaries.join(format!("{}.so", c.identifier));
+    cc(
+        &source,
+        ["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-o"],
+        &library,
+        &[],
+    )?;
+    Ok(fmu)
+}
+
+/// Compiles `source` with `cc` on PATH: `cc FLAGS OUT SOURCE LIBS`; the reason, with the
+/// compiler's first line, when it cannot.
+pub(crate) fn cc<const N: usize>(
+    source: &Path,
+    flags: [&str; N],
+    out: &Path,
+    libs: &[&str],
+) -> Result<(), String> {
     let output = std::process::Command::new("cc")
-        .args(["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-o"])
-        .arg(binaries.join(format!("{}.so", c.identifier)))
-        .arg(&source)
+        .args(flags)
+        .arg(out)
+        .arg(source)
+        .args(libs)
         .output()
         .map_err(|e| format!("cannot run cc: {e}"))?;
-    if !output.status.success() {
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        return Err(format!(
-            "cc {}: {}: {}",
-            source.display(),
-            output.status,
-            stderr.lines().next().unwrap_or("")
-        ));
+    if output.status.success() {
+        return Ok(());
     }
-    Ok(fmu)
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    Err(format!(
+        "cc {}: {}: {}",
+        source.display(),
+        output.status,
+        stderr.lines().next().unwrap_or("")
+    ))
 }
 
 /// The master-overhead scenario of the unpacked test FMU `fmu` over `stop`: `a.x -> b.u`, and

@@ -84,27 +84,12 @@ fn direct_and_pamsim_agree_on_every_loop() {
         }
         // The FMI 3.0 loop runs the same binaries through the other API: the same bits.
         let p3 = l.pamsim3.as_ref().expect("the FMI 3.0 loop was run");
-        assert_eq!(
-            p3.y_final.to_bits(),
-            p.y_final.to_bits(),
-            "{}",
-            l.controller
-        );
-        assert_eq!(
-            p3.max_error.to_bits(),
-            p.max_error.to_bits(),
-            "{}",
-            l.controller
-        );
+        same_bits(p3.y_final, p.y_final, l.controller);
+        same_bits(p3.max_error, p.max_error, l.controller);
         assert_eq!(p3.whole.runs.len(), 1);
         // The bare C master makes pamsim's FMI 2.0 calls in pamsim's order: the same bits.
         let bare = l.bare.as_ref().expect("cc builds the bare master");
-        assert_eq!(
-            bare.y_final.to_bits(),
-            p.y_final.to_bits(),
-            "{}",
-            l.controller
-        );
+        same_bits(bare.y_final, p.y_final, l.controller);
         assert_eq!(bare.calls_per_step, p.calls_per_step);
         assert_eq!(bare.whole.runs.len(), 1);
         assert!(bare.stepping() > Duration::ZERO, "{}", l.controller);
@@ -117,7 +102,7 @@ fn direct_and_pamsim_agree_on_every_loop() {
     assert!(chain.fmpy.is_none());
     // The bare C master makes pamsim's calls of the chain too, b.x read at the recorded points.
     let chain_bare = chain.bare.as_ref().expect("cc builds the bare master");
-    assert_eq!(chain_bare.y_final.to_bits(), chain.pamsim.y_final.to_bits());
+    same_bits(chain_bare.y_final, chain.pamsim.y_final, "Decay chain");
     assert_eq!(chain_bare.calls_per_step, Some(4));
     // The feedback loop through both versions: a.x decays at k - 3 = 1/s and feeds b, so b.x
     // stays in (0, 1) as in the chain; the same arithmetic ends on the same bits. Per step, a
@@ -128,9 +113,10 @@ fn direct_and_pamsim_agree_on_every_loop() {
         .as_ref()
         .expect("cc builds decay.c and decay3.c");
     assert!(feedback.fmi2.y_final > 0.0 && feedback.fmi2.y_final < 1.0);
-    assert_eq!(
-        feedback.fmi3.y_final.to_bits(),
-        feedback.fmi2.y_final.to_bits()
+    same_bits(
+        feedback.fmi3.y_final,
+        feedback.fmi2.y_final,
+        "Decay feedback",
     );
     assert_eq!(feedback.fmi2.calls_per_step, Some(6));
     assert_eq!(feedback.fmi3.calls_per_step, Some(6));
@@ -284,6 +270,11 @@ fn instructions_add_up(table: &str) {
         fmi3[1],
         fmi2[1]
     );
+}
+
+/// `a` and `b` are the same number, bit for bit.
+fn same_bits(a: f64, b: f64, what: &str) {
+    assert_eq!(a.to_bits(), b.to_bits(), "{what}: {a:e} and {b:e}");
 }
 
 /// A system of FMI 2.0 co-simulation instances has a plain FMI 2.0 form, with the calls

@@ -23,21 +23,7 @@ pub fn build(into: &Path) -> Result<PathBuf, String> {
     let source = into.join("bare.c");
     let exe = into.join("bare");
     std::fs::write(&source, SOURCE).map_err(|e| format!("{}: {e}", source.display()))?;
-    let output = Command::new("cc")
-        .args(["-O2", "-o"])
-        .arg(&exe)
-        .arg(&source)
-        .arg("-ldl")
-        .output()
-        .map_err(|e| format!("cannot run cc: {e}"))?;
-    if !output.status.success() {
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        return Err(format!(
-            "cc bare.c: {}: {}",
-            output.status,
-            stderr.lines().next().unwrap_or("")
-        ));
-    }
+    super::cc(&source, ["-O2", "-o"], &exe, &["-ldl"])?;
     Ok(exe)
 }
 
