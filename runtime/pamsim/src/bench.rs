@@ -953,11 +953,7 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
         .as_ref()
         .map(|(full, _)| bare_plan(&bare_exe, full, MASTER_LOOP, chain_b_x, scratch.path()));
     let mut chain_bare = match &chain_bare_plan {
-        Some(Ok(_)) => Ok(Way {
-            calls_per_step: master_loop.calls_per_step,
-            ..Way::default()
-        }),
-        Some(Err(why)) => Err(why.clone()),
+        Some(plan) => bare_way(plan, master_loop.calls_per_step),
         None => Err("the loop was not run".to_owned()),
     };
     let mut feedback = feedback_systems.as_ref().map(|(f2, f3)| Feedback {
@@ -976,7 +972,8 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
 
     let mut results: Vec<LoopBench> = loops
         .iter()
-        .map(|l| LoopBench {
+        .zip(&bare_plans)
+        .map(|(l, plan)| LoopBench {
             controller: l.controller,
             direct: Way::default(),
             pamsim: Way {
@@ -986,17 +983,9 @@ pub fn run(options: &Options, progress: &mut dyn FnMut(&str)) -> Result<Report, 
             pamsim3: loops3.as_ref().map(|_| Way::default()),
             fmpy: None,
             pamsim_me: None,
-            bare: Ok(Way {
-                calls_per_step: Some(l.full.calls_per_step()),
-                ..Way::default()
-            }),
+            bare: bare_way(plan, Some(l.full.calls_per_step())),
         })
         .collect();
-    for (result, plan) in results.iter_mut().zip(&bare_plans) {
-        if let Err(why) = plan {
-            result.bare = Err(why.clone());
-        }
-    }
     let mut csv = Timing::default();
     let mut every_step = Timing::default();
     let mut unrecorded = Timing::default();
@@ -1208,6 +1197,18 @@ fn vr_of(fmus: &[(PathBuf, Fmu)], model: &str, variable: &str) -> Option<u32> {
         .find(|(_, f)| f.model_name() == model)
         .and_then(|(_, f)| f.variable(variable))
         .map(|v| v.vr)
+}
+
+/// The bare master's way before its first run: empty with `calls` per step, or why it has no
+/// plan.
+fn bare_way(plan: &Result<BarePlan, String>, calls: Option<u64>) -> Result<Way, String> {
+    match plan {
+        Ok(_) => Ok(Way {
+            calls_per_step: calls,
+            ..Way::default()
+        }),
+        Err(why) => Err(why.clone()),
+    }
 }
 
 /// What [`time_bare`] runs for one loop.
