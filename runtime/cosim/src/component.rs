@@ -7,10 +7,12 @@
 //! Exchange FMU under an integrator of this library) plugs in by implementing it and being
 //! returned from [`crate::loader::Fmu::instantiate`].
 //!
-//! A trait rather than an enum of instance kinds: a new kind adds one `impl` and touches no match
-//! of the master, and the cost, one indirect call per FMI call, is nothing beside the FMI call
-//! itself. Every method is called in the master's hot path with buffers the master owns, so
-//! implementations must not allocate there.
+//! A trait, so that a new kind adds one `impl` and touches no match of the master. The master
+//! holds each instance as a [`Unit`], which names this library's two co-simulation kinds by
+//! type and keeps any other behind the trait: their calls then inline into the master's loop
+//! instead of going through an indirect call that returns its status through memory. Every
+//! method is called in the master's hot path with buffers the master owns, so implementations
+//! must not allocate there.
 
 /// An FMU call that did not succeed: the C function called and the status it returned, by their
 /// names in the standard (`"fmi3DoStep"`, `"fmi3Discard"`). OK and Warning are success.
@@ -90,5 +92,94 @@ pub trait Component: std::fmt::Debug {
     /// library (Model Exchange, [`crate::me`]); `None` for the others.
     fn counts(&self) -> Option<crate::me::Counts> {
         None
+    }
+}
+
+/// One instance as the master holds it: an FMI 2.0 or FMI 3.0 co-simulation instance of this
+/// library by its type, any other [`Component`] (a Model Exchange FMU under [`crate::me`])
+/// behind the trait. It is a [`Component`] itself, each call going to the instance's own.
+#[derive(Debug)]
+pub enum Unit {
+    /// An FMI 2.0 co-simulation instance.
+    Fmi2(crate::instance::Instance),
+    /// An FMI 3.0 co-simulation instance.
+    Fmi3(crate::instance3::Instance3),
+    /// Any other kind.
+    Other(Box<dyn Component>),
+}
+
+/// `$call` on the instance inside `$unit`, bound to `$c`, whatever its kind.
+macro_rules! each {
+    ($unit:expr, $c:ident => $call:expr) => {
+        match $unit {
+            Unit::Fmi2($c) => $call,
+            Unit::Fmi3($c) => $call,
+            Unit::Other($c) => $call,
+        }
+    };
+}
+
+impl Component for Unit {
+    fn name(&self) -> &str {
+        each!(self, c => c.name())
+    }
+    #[inline]
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Called {
+        each!(self, c => c.set_real(vrs, values))
+    }
+    #[inline]
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Called {
+        each!(self, c => c.set_integer(vrs, values))
+    }
+    #[inline]
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Called {
+        each!(self, c => c.set_boolean(vrs, values))
+    }
+    fn set_string(&mut self, vrs: &[u32], values: &[std::ffi::CString]) -> Called {
+        each!(self, c => c.set_string(vrs, values))
+    }
+    #[inline]
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Called {
+        each!(self, c => c.get_real(vrs, values))
+    }
+    #[inline]
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Called {
+        each!(self, c => c.get_integer(vrs, values))
+    }
+    #[inline]
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Called {
+        each!(self, c => c.get_boolean(vrs, values))
+    }
+    fn enter_initialization(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Called {
+        each!(self, c => c.enter_initialization(tolerance, start, stop))
+    }
+    fn exit_initialization(&mut self) -> Called {
+        each!(self, c => c.exit_initialization())
+    }
+    #[inline]
+    fn begin_exchange(&mut self, t: f64) -> Called {
+        each!(self, c => c.begin_exchange(t))
+    }
+    #[inline]
+    fn end_exchange(&mut self, t: f64) -> Called {
+        each!(self, c => c.end_exchange(t))
+    }
+    #[inline]
+    fn step(&mut self, t: f64, h: f64) -> Called {
+        each!(self, c => c.step(t, h))
+    }
+    fn terminate(&mut self) -> Called {
+        each!(self, c => c.terminate())
+    }
+    fn reset(&mut self) -> Called {
+        each!(self, c => c.reset())
+    }
+    fn counts(&self) -> Option<crate::me::Counts> {
+        each!(self, c => c.counts())
     }
 }

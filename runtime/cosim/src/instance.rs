@@ -153,8 +153,10 @@ pub struct EventInfo {
 /// `fmi2FreeInstance` runs on drop.
 pub struct Instance {
     name: String,
-    binding: Fmi2Binding,
+    /// Boxed: its table of every function is large, and the hot ones are in `hot`.
+    binding: Box<Fmi2Binding>,
     component: binding::fmi2Component,
+    hot: Hot,
     /// `fmi2Boolean`s of the last Boolean get or set.
     booleans: Vec<binding::fmi2Boolean>,
     /// The FMU may keep the pointer to its callbacks until `fmi2FreeInstance` (FMI 2.0 lets it):
@@ -168,6 +170,34 @@ impl std::fmt::Debug for Instance {
             .field("name", &self.name)
             .finish_non_exhaustive()
     }
+}
+
+/// The functions called at every communication point, taken from the binding once: the
+/// binding's own methods check at every call that the library exported the function. `None`
+/// where it did not (`fmi2DoStep` of a Model Exchange library).
+struct Hot {
+    get_real: binding::fmi2GetRealTYPE,
+    set_real: binding::fmi2SetRealTYPE,
+    do_step: binding::fmi2DoStepTYPE,
+}
+
+impl Hot {
+    fn of(binding: &Fmi2Binding) -> Hot {
+        Hot {
+            get_real: binding.fmi2GetReal.as_ref().ok().copied(),
+            set_real: binding.fmi2SetReal.as_ref().ok().copied(),
+            do_step: binding.fmi2DoStep.as_ref().ok().copied(),
+        }
+    }
+}
+
+/// The failure of a call whose function the library does not export.
+#[cold]
+pub(crate) fn not_exported(call: &'static str) -> Called {
+    Err(Failed {
+        call,
+        status: "not exported by the library",
+    })
 }
 
 /// Why [`Instance::new`] failed.
@@ -222,7 +252,8 @@ impl Instance {
         }
         Ok(Instance {
             name: name.to_owned(),
-            binding,
+            hot: Hot::of(&binding),
+            binding: Box::new(binding),
             component,
             booleans: Vec::new(),
             _callbacks: callbacks,
@@ -422,20 +453,25 @@ impl Component for Instance {
     /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true)`: the master never goes back.
     #[inline]
     fn step(&mut self, t: f64, h: f64) -> Called {
-        // SAFETY: `component` is a live instance of this binding.
+        let Some(do_step) = self.hot.do_step else {
+            return not_exported("fmi2DoStep");
+        };
+        // SAFETY: `do_step` is this binding's fmi2DoStep and `component` a live instance of it.
         status("fmi2DoStep", unsafe {
-            self.binding
-                .fmi2DoStep(self.component, t, h, fmi2_boolean(true))
+            do_step(self.component, t, h, fmi2_boolean(true))
         })
     }
 
     #[inline]
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Called {
         same_length("fmi2GetReal", vrs, values, ERROR)?;
-        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
+        let Some(get_real) = self.hot.get_real else {
+            return not_exported("fmi2GetReal");
+        };
+        // SAFETY: both slices hold `vrs.len()` elements, checked above; `get_real` is this
+        // binding's fmi2GetReal and `component` a live instance of it.
         status("fmi2GetReal", unsafe {
-            self.binding
-                .fmi2GetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+            get_real(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
         })
     }
 
@@ -477,10 +513,13 @@ impl Component for Instance {
     #[inline]
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Called {
         same_length("fmi2SetReal", vrs, values, ERROR)?;
-        // SAFETY: both slices hold `vrs.len()` elements, checked above; `component` is live.
+        let Some(set_real) = self.hot.set_real else {
+            return not_exported("fmi2SetReal");
+        };
+        // SAFETY: both slices hold `vrs.len()` elements, checked above; `set_real` is this
+        // binding's fmi2SetReal and `component` a live instance of it.
         status("fmi2SetReal", unsafe {
-            self.binding
-                .fmi2SetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
+            set_real(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
         })
     }
 

@@ -25,7 +25,7 @@ use std::path::Path;
 use fmi::fmi3::binding::{self, Fmi3Binding};
 
 use crate::component::{Called, Component, Failed};
-use crate::instance::{EventInfo, InstantiateFailure, deliver, same_length};
+use crate::instance::{EventInfo, InstantiateFailure, deliver, not_exported, same_length};
 
 /// Most `fmi3UpdateDiscreteStates` calls at one instant before the master gives up: an FMU
 /// that keeps asking for another update iterates forever (FMI 3.0 leaves the bound to the
@@ -112,8 +112,10 @@ const ERROR: &str = "fmi3Error";
 
 /// One FMI 3.0 co-simulation instance; `fmi3FreeInstance` runs on drop.
 pub struct Instance3 {
-    binding: Fmi3Binding,
+    /// Boxed: its table of every function is large, and the hot ones are in `hot`.
+    binding: Box<Fmi3Binding>,
     instance: binding::fmi3Instance,
+    hot: Hot,
     /// `eventModeUsed` of `fmi3InstantiateCoSimulation`: the instance exchanges in Event Mode.
     event_mode: bool,
     /// In Event Mode now (after `fmi3ExitInitializationMode` with Event Mode, or
@@ -126,6 +128,31 @@ pub struct Instance3 {
     /// The instance name once more, NUL-terminated: the instance environment of the log
     /// callback, on the heap, so that it does not move while the FMU holds the pointer.
     _environment: CString,
+}
+
+/// The functions called at every communication point, taken from the binding once, as in
+/// [`crate::instance`]; `None` where the library does not export one (`fmi3DoStep` of a Model
+/// Exchange library, say).
+struct Hot {
+    get_float64: binding::fmi3GetFloat64TYPE,
+    set_float64: binding::fmi3SetFloat64TYPE,
+    do_step: binding::fmi3DoStepTYPE,
+    enter_event_mode: binding::fmi3EnterEventModeTYPE,
+    update_discrete_states: binding::fmi3UpdateDiscreteStatesTYPE,
+    enter_step_mode: binding::fmi3EnterStepModeTYPE,
+}
+
+impl Hot {
+    fn of(binding: &Fmi3Binding) -> Hot {
+        Hot {
+            get_float64: binding.fmi3GetFloat64.as_ref().ok().copied(),
+            set_float64: binding.fmi3SetFloat64.as_ref().ok().copied(),
+            do_step: binding.fmi3DoStep.as_ref().ok().copied(),
+            enter_event_mode: binding.fmi3EnterEventMode.as_ref().ok().copied(),
+            update_discrete_states: binding.fmi3UpdateDiscreteStates.as_ref().ok().copied(),
+            enter_step_mode: binding.fmi3EnterStepMode.as_ref().ok().copied(),
+        }
+    }
 }
 
 impl std::fmt::Debug for Instance3 {
@@ -190,7 +217,8 @@ impl Instance3 {
             return Err(InstantiateFailure::Null);
         }
         Ok(Instance3 {
-            binding,
+            hot: Hot::of(&binding),
+            binding: Box::new(binding),
             instance,
             event_mode: event_mode.unwrap_or(false),
             in_event_mode: false,
@@ -204,6 +232,12 @@ impl Instance3 {
     /// `fmi3EnterStepMode`.
     fn leave_event_mode(&mut self) -> Called {
         const CALL: &str = "fmi3UpdateDiscreteStates";
+        let Some(update) = self.hot.update_discrete_states else {
+            return not_exported(CALL);
+        };
+        let Some(enter_step_mode) = self.hot.enter_step_mode else {
+            return not_exported("fmi3EnterStepMode");
+        };
         for _ in 0..MAX_DISCRETE_UPDATES {
             let (mut again, mut terminate, mut nominals, mut values, mut defined) =
                 (0u8, 0u8, 0u8, 0u8, 0u8);
@@ -211,9 +245,10 @@ impl Instance3 {
             let flag = |b: &mut u8| b as *mut u8 as *mut bool;
             // SAFETY: every out-argument points to a local that outlives the call (a byte in
             // place of an `fmi3Boolean`, so that any value the FMU writes is read as a byte);
-            // `instance` is live.
+            // `update` is this binding's fmi3UpdateDiscreteStates and `instance` a live
+            // instance of it.
             status(CALL, unsafe {
-                self.binding.fmi3UpdateDiscreteStates(
+                update(
                     self.instance,
                     flag(&mut again),
                     flag(&mut terminate),
@@ -231,9 +266,10 @@ impl Instance3 {
             }
             if again == 0 {
                 self.in_event_mode = false;
-                // SAFETY: `instance` is live.
+                // SAFETY: `enter_step_mode` is this binding's fmi3EnterStepMode and `instance`
+                // a live instance of it.
                 return status("fmi3EnterStepMode", unsafe {
-                    self.binding.fmi3EnterStepMode(self.instance)
+                    enter_step_mode(self.instance)
                 });
             }
         }
@@ -441,9 +477,13 @@ impl Component for Instance3 {
         if !self.event_mode || self.in_event_mode {
             return Ok(());
         }
-        // SAFETY: `instance` is live.
+        let Some(enter_event_mode) = self.hot.enter_event_mode else {
+            return not_exported("fmi3EnterEventMode");
+        };
+        // SAFETY: `enter_event_mode` is this binding's fmi3EnterEventMode and `instance` a live
+        // instance of it.
         status("fmi3EnterEventMode", unsafe {
-            self.binding.fmi3EnterEventMode(self.instance)
+            enter_event_mode(self.instance)
         })?;
         self.in_event_mode = true;
         Ok(())
@@ -468,10 +508,14 @@ impl Component for Instance3 {
         let (mut event, mut terminate, mut early) = (0u8, 0u8, 0u8);
         let mut last = t;
         let flag = |b: &mut u8| b as *mut u8 as *mut bool;
+        let Some(do_step) = self.hot.do_step else {
+            return not_exported(CALL);
+        };
         // SAFETY: the out-arguments point to locals that outlive the call (bytes in place of
-        // `fmi3Boolean`s, as in `leave_event_mode`); `instance` is live.
+        // `fmi3Boolean`s, as in `leave_event_mode`); `do_step` is this binding's fmi3DoStep and
+        // `instance` a live instance of it.
         status(CALL, unsafe {
-            self.binding.fmi3DoStep(
+            do_step(
                 self.instance,
                 t,
                 h,
@@ -513,10 +557,14 @@ impl Component for Instance3 {
     #[inline]
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Called {
         same_length("fmi3GetFloat64", vrs, values, ERROR)?;
+        let Some(get_float64) = self.hot.get_float64 else {
+            return not_exported("fmi3GetFloat64");
+        };
         // SAFETY: both slices hold `vrs.len()` elements (nValues = nValueReferences: scalars),
-        // checked above; `instance` is live.
+        // checked above; `get_float64` is this binding's fmi3GetFloat64 and `instance` a live
+        // instance of it.
         status("fmi3GetFloat64", unsafe {
-            self.binding.fmi3GetFloat64(
+            get_float64(
                 self.instance,
                 vrs.as_ptr(),
                 vrs.len(),
@@ -565,9 +613,12 @@ impl Component for Instance3 {
     #[inline]
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Called {
         same_length("fmi3SetFloat64", vrs, values, ERROR)?;
-        // SAFETY: as in `get_real`.
+        let Some(set_float64) = self.hot.set_float64 else {
+            return not_exported("fmi3SetFloat64");
+        };
+        // SAFETY: as in `get_real`, with `set_float64` this binding's fmi3SetFloat64.
         status("fmi3SetFloat64", unsafe {
-            self.binding.fmi3SetFloat64(
+            set_float64(
                 self.instance,
                 vrs.as_ptr(),
                 vrs.len(),

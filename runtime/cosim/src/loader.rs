@@ -12,8 +12,9 @@
 //! share that handle (the loader counts references to the same file), and every problem found
 //! while loading is an [`Error::Fmu`] that names the file. The `fmi` crate's binding does the
 //! `dlopen`; instances are made by [`crate::instance`] (FMI 2.0) and [`crate::instance3`]
-//! (FMI 3.0), both [`Component`]s; this module needs no `unsafe`. FMI 3.0 binaries live under
-//! `binaries/<platform tuple>/` (`x86_64-linux`), FMI 2.0 ones under `binaries/linux64/`.
+//! (FMI 3.0), both [`Component`](crate::component::Component)s, held as a [`Unit`]; this
+//! module needs no `unsafe`. FMI 3.0 binaries live under `binaries/<platform tuple>/`
+//! (`x86_64-linux`), FMI 2.0 ones under `binaries/linux64/`.
 
 use std::collections::HashMap;
 use std::io::Read;
@@ -26,7 +27,7 @@ use fmi::fmi2::schema::{
 };
 use fmi::traits::FmiImport;
 
-use crate::component::Component;
+use crate::component::Unit;
 use crate::error::{Error, FmuProblem};
 use crate::instance::{Instance, InstantiateFailure, Interface};
 use crate::instance3::Instance3;
@@ -693,7 +694,7 @@ impl Fmu {
         name: &str,
         logging_on: bool,
         event_mode: bool,
-    ) -> Result<Box<dyn Component>, Error> {
+    ) -> Result<Unit, Error> {
         if !self.has_interface(Interface::CoSimulation) {
             return Err(Error::fmu(
                 &self.path,
@@ -722,7 +723,7 @@ impl Fmu {
                     &resources,
                     logging_on,
                 )
-                .map(|i| Box::new(i) as Box<dyn Component>)
+                .map(Unit::Fmi2)
                 .map_err(|e| match e {
                     InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
                 })
@@ -744,7 +745,7 @@ impl Fmu {
                     logging_on,
                     Some(event_mode),
                 )
-                .map(|i| Box::new(i) as Box<dyn Component>)
+                .map(Unit::Fmi3)
                 .map_err(|e| match e {
                     InstantiateFailure::Nul | InstantiateFailure::Null => fail(),
                 })

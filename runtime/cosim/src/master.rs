@@ -31,7 +31,7 @@ use std::time::{Duration, Instant};
 
 use fmi::fmi2::schema::Causality;
 
-use crate::component::{Called, Component};
+use crate::component::{Called, Component, Unit};
 use crate::error::{Error, FmuProblem, ScenarioProblem};
 use crate::instance::Interface;
 use crate::loader::{Fmu, VarType, Variable};
@@ -872,9 +872,17 @@ impl<'f> System<'f> {
             .map_err(|e| Error::io(recorder.path(), e))?;
         let mut row = vec![0.0; self.labels.len()];
         let mut acc: Vec<(f64, f64, u64)> = vec![(0.0, 0.0, 0); self.metrics.len()];
+        // Points left before the next recorded one: every `record_every`-th from the first,
+        // counted down rather than divided at every point.
+        let mut until_row = 0;
         for n in 0..=self.steps {
             let t = self.start + n as f64 * self.step;
-            let recorded_step = n.is_multiple_of(self.record_every) || n == self.steps;
+            let recorded_step = until_row == 0 || n == self.steps;
+            until_row = if until_row == 0 {
+                self.record_every - 1
+            } else {
+                until_row - 1
+            };
             self.exchange(&mut live, &mut store, t, recorded_step)?;
             if recorded_step {
                 for (value, &probe) in row.iter_mut().zip(&self.probes) {
@@ -962,9 +970,9 @@ impl<'f> System<'f> {
             drop(reused);
             for comp in &self.comps {
                 instances.push(match comp.tolerances {
-                    Some(tolerances) if comp.interface == Interface::ModelExchange => {
-                        crate::me::instantiate(comp.fmu, &comp.name, comp.logging, tolerances)?
-                    }
+                    Some(tolerances) if comp.interface == Interface::ModelExchange => Unit::Other(
+                        crate::me::instantiate(comp.fmu, &comp.name, comp.logging, tolerances)?,
+                    ),
                     _ => comp
                         .fmu
                         .instantiate(&comp.name, comp.logging, comp.event_mode())?,
@@ -975,7 +983,7 @@ impl<'f> System<'f> {
     }
 
     /// Sets every component's start values and initializes it.
-    fn initialize(&self, instances: Vec<Box<dyn Component>>) -> Result<Vec<Live>, Error> {
+    fn initialize(&self, instances: Vec<Unit>) -> Result<Vec<Live>, Error> {
         let mut live = Vec::with_capacity(self.comps.len());
         for (mut instance, comp) in instances.into_iter().zip(&self.comps) {
             for (name, param) in &comp.params {
@@ -1041,7 +1049,7 @@ impl<'f> System<'f> {
                         continue;
                     }
                     let vrs = &p.vrs[vrs..vrs + n];
-                    let instance = &mut *live[comp].instance;
+                    let instance = &mut live[comp].instance;
                     let called = match wire {
                         Wire::Real => instance.get_real(vrs, &mut store.real[at..at + n]),
                         Wire::Integer => instance.get_integer(vrs, &mut store.int[at..at + n]),
@@ -1059,7 +1067,7 @@ impl<'f> System<'f> {
                 } => {
                     let copies = &p.copies[copies.0..copies.1];
                     let vrs = &p.vrs[vrs..vrs + n];
-                    let instance = &mut *live[comp].instance;
+                    let instance = &mut live[comp].instance;
                     // Connections join variables of one type: a copy stays in one array.
                     let called = match wire {
                         Wire::Real => {
@@ -1125,7 +1133,7 @@ impl Instances<'_> {
 /// The run-time state of one component.
 #[derive(Debug)]
 struct Live {
-    instance: Box<dyn Component>,
+    instance: Unit,
 }
 
 /// Turns the result of a component call into the run's; OK and Warning continue, anything else
