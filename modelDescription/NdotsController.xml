@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="NdotsController" guid="{8aab4b9e-a652-95db-14c0-e5ebfb16d0c8}" description="Nonlinear disturbance observer based T-S fuzzy tracking controller of the PAM (NDOTS: eqs 18, 25-27) with gains from LMIs solved by Clarabel at the end of initialization" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="NdotsController" guid="{8aab4b9e-a652-95db-14c0-e5ebfb16d0c8}" description="Nonlinear disturbance observer based T-S fuzzy tracking controller of the PAM (NDOTS: eqs 18, 25-27) with gains from LMIs solved by Clarabel at the end of initialization" version="0.1.0" generationTool="PAM co-simulation export layer 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="NdotsController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="Hz"><BaseUnit s="-1"/></Unit>

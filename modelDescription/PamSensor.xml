@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PamSensor" guid="{9dcd52a2-be30-7983-f44f-167a9a47132c}" description="Position sensor of the PAM rig: delayed, noisy, quantized contraction y_meas and a filtered-differentiator velocity v_est, as a rig without a velocity sensor gives them to the controller" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PamSensor" guid="{9dcd52a2-be30-7983-f44f-167a9a47132c}" description="Position sensor of the PAM rig: delayed, noisy, quantized contraction y_meas and a filtered-differentiator velocity v_est, as a rig without a velocity sensor gives them to the controller" version="0.1.0" generationTool="PAM co-simulation export layer 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="PamSensor" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s"><BaseUnit s="1"/></Unit>

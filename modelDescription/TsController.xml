@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TsController" guid="{cbc3c84f-cffb-2832-0b05-d82875604d1d}" description="T-S fuzzy PDC tracking controller of the PAM (eq 18, d = 0) with gains from LMIs solved by Clarabel at the end of initialization" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TsController" guid="{cbc3c84f-cffb-2832-0b05-d82875604d1d}" description="T-S fuzzy PDC tracking controller of the PAM (eq 18, d = 0) with gains from LMIs solved by Clarabel at the end of initialization" version="0.1.0" generationTool="PAM co-simulation export layer 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TsController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="Hz"><BaseUnit s="-1"/></Unit>

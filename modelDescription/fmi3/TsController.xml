@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="TsController" instantiationToken="{cbc3c84f-cffb-2832-0b05-d82875604d1d}" description="T-S fuzzy PDC tracking controller of the PAM (eq 18, d = 0) with gains from LMIs solved by Clarabel at the end of initialization" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="TsController" instantiationToken="{cbc3c84f-cffb-2832-0b05-d82875604d1d}" description="T-S fuzzy PDC tracking controller of the PAM (eq 18, d = 0) with gains from LMIs solved by Clarabel at the end of initialization" version="0.1.0" generationTool="PAM co-simulation export layer 0.1.0" variableNamingConvention="flat">
   <CoSimulation modelIdentifier="TsController" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="true" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="s"><BaseUnit s="1"/></Unit>

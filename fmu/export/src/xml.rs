@@ -9,6 +9,11 @@ use crate::units::SI_UNITS;
 use crate::variables::{Causality, Start, Type, Variability, Variable};
 use crate::{Model, ModelInfo};
 
+/// `generationTool` of both standards' model descriptions: this layer, whichever standard it
+/// writes for.
+pub(crate) const GENERATION_TOOL: &str =
+    concat!("PAM co-simulation export layer ", env!("CARGO_PKG_VERSION"));
+
 /// A hash of everything the binary and its model description must agree on: identifier, and each
 /// variable's name, value reference, type, causality, variability, initial, start, range and unit.
 pub fn interface_hash(info: &ModelInfo) -> u64 {
@@ -177,12 +182,12 @@ pub fn model_description(info: &ModelInfo) -> String {
     let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         w,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{}" description="{}" version="{}" generationTool="fmi2-export {}" variableNamingConvention="flat" numberOfEventIndicators="{}">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{}" description="{}" version="{}" generationTool="{}" variableNamingConvention="flat" numberOfEventIndicators="{}">"#,
         escape(info.model_name),
         guid(info),
         escape(info.description),
         escape(info.version),
-        env!("CARGO_PKG_VERSION"),
+        escape(GENERATION_TOOL),
         info.event_indicator_count(),
     );
     if info.model_exchange {

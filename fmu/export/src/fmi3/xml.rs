@@ -8,8 +8,8 @@ use crate::logger::CATEGORIES;
 use crate::units::SI_UNITS;
 use crate::variables::{Causality, Start, Variable};
 use crate::xml::{
-    check_table, escape, guid, initial_unknown, number, sorted, write_state_attributes,
-    write_unit_and_range,
+    GENERATION_TOOL, check_table, escape, guid, initial_unknown, number, sorted,
+    write_state_attributes, write_unit_and_range,
 };
 use crate::{Model, ModelInfo};
 
@@ -41,12 +41,12 @@ pub fn model_description3(info: &ModelInfo) -> String {
     let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         w,
-        r#"<fmiModelDescription fmiVersion="3.0" modelName="{}" instantiationToken="{}" description="{}" version="{}" generationTool="fmi2-export {}" variableNamingConvention="flat">"#,
+        r#"<fmiModelDescription fmiVersion="3.0" modelName="{}" instantiationToken="{}" description="{}" version="{}" generationTool="{}" variableNamingConvention="flat">"#,
         escape(info.model_name),
         guid(info),
         escape(info.description),
         escape(info.version),
-        env!("CARGO_PKG_VERSION"),
+        escape(GENERATION_TOOL),
     );
     if info.model_exchange {
         let _ = writeln!(
