@@ -1692,6 +1692,12 @@ pub fn table(report: &Report) -> String {
     if let Some(reason) = skipped {
         let _ = writeln!(s, "\nNo {MASTER_LOOP} (master overhead): {reason}.");
     }
+    if let Ok(MasterLoop {
+        bare: Err(reason), ..
+    }) = &report.master_loop
+    {
+        let _ = writeln!(s, "\nNo {MASTER_LOOP} through the bare C master: {reason}.");
+    }
     if let Err(reason) = &report.feedback {
         let _ = writeln!(s, "\nNo {FEEDBACK_LOOP} through FMI 2.0 and 3.0: {reason}.");
     }

@@ -143,6 +143,28 @@ fn direct_and_pamsim_agree_on_every_loop() {
         );
     }
     assert!(targets.iter().all(|t| t.met.is_none()), "{targets:?}");
+    // A bare master that did not run leaves its rows out and says why, for a loop and for the
+    // Decay chain alike.
+    let mut report = report;
+    report.loops[0].bare = Err("no loop reason".to_owned());
+    if let Ok(chain) = &mut report.master_loop {
+        chain.bare = Err("no chain reason".to_owned());
+    }
+    let table = bench::table(&report);
+    assert!(
+        table.contains("No PID loop through the bare C master: no loop reason."),
+        "{table}"
+    );
+    assert!(
+        table.contains("through the bare C master: no chain reason."),
+        "{table}"
+    );
+    assert!(!table.contains("| PID | bare C master"), "{table}");
+    assert!(
+        !table.contains("(master overhead) | bare C master"),
+        "{table}"
+    );
+    assert!(table.contains("| TS | bare C master"), "{table}");
 }
 
 #[test]
