@@ -74,6 +74,33 @@ fn single_instance_matches_the_euler_recurrence_and_the_exponential() {
     );
 }
 
+#[test]
+fn every_kth_point_is_recorded_from_the_first_and_the_last_point_too() {
+    // 100 steps, every 3rd point: n = 0, 3, ..., 99, then the last point n = 100 (not a
+    // multiple of 3); each row holds the Euler recurrence's x of its own point, the metric
+    // still sees every point.
+    let every = 3;
+    let text = SINGLE.replace(
+        "step = 0.01\n",
+        &format!("step = 0.01\nrecord_every = {every}\n"),
+    );
+    let (stdout, _, rows) = run_decay(&text);
+    let points: Vec<usize> = (0..=100).step_by(every).chain([100]).collect();
+    assert_eq!(rows.len(), points.len(), "35 rows");
+    let (k, h) = (3.0_f64, 0.01_f64);
+    let mut x = 2.0_f64;
+    let mut row = rows.iter();
+    for n in 0..=100 {
+        if points.contains(&n) {
+            let r = row.next().unwrap();
+            assert_eq!(r[0], n as f64 * h, "row of point {n}");
+            assert_eq!(r[1], x, "x at point {n}");
+        }
+        x += h * (-k * x + 0.0);
+    }
+    assert!(stdout.contains("over 51 points"), "stdout: {}", stdout);
+}
+
 /// Two instances in a chain and a third with direct feedthrough listed first: the master must
 /// order it after its source.
 const CHAIN: &str = r#"
