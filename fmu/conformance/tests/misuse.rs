@@ -1164,6 +1164,24 @@ fn steps_must_be_positive_and_continue_the_last_one() {
             OK,
             "{id}: a step to the stop time"
         );
+        // Past the stop time by less than the drift tolerance is at it; by more, past it. Both
+        // take the full checks, where the usual step takes one test.
+        assert_eq!(inst.reset(), OK);
+        assert_eq!(inst.setup(0.0, Some(h)), OK);
+        assert_eq!(inst.enter(), OK);
+        assert_eq!(inst.exit(), OK);
+        assert_eq!(
+            inst.step(0.0, h * (1.0 + 1e-5)),
+            ERROR,
+            "{id}: a step 1e-5 h past the stop time"
+        );
+        inst.logged(ERROR, &["fmi2DoStep", "stop time"]).unwrap();
+        assert_eq!(
+            inst.step(0.0, h * (1.0 + 1e-7)),
+            OK,
+            "{id}: a step 1e-7 h past the stop time: {:?}",
+            inst.capture().take()
+        );
         // A stop time before the start time, or not finite, is refused (section 2.1.6).
         assert_eq!(inst.reset(), OK);
         for (start, stop) in [

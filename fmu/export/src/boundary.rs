@@ -39,15 +39,8 @@ pub(crate) unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> CallRe
     if n == 0 {
         return Ok(&[]);
     }
-    if ptr.is_null() {
-        return Err(Failure::Refused(format!(
-            "{what} is a null pointer for {n} elements"
-        )));
-    }
-    if n > isize::MAX as usize / size_of::<T>().max(1) {
-        return Err(Failure::Refused(format!(
-            "{what}: {n} elements is not a valid length"
-        )));
+    if ptr.is_null() || n > isize::MAX as usize / size_of::<T>().max(1) {
+        return Err(bad_array(ptr.is_null(), n, what));
     }
     // SAFETY: non-null, length checked against isize::MAX, readability by the caller's contract.
     Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
@@ -66,15 +59,8 @@ pub(crate) unsafe fn slice_mut<'a, T>(
     if n == 0 {
         return Ok(&mut []);
     }
-    if ptr.is_null() {
-        return Err(Failure::Refused(format!(
-            "{what} is a null pointer for {n} elements"
-        )));
-    }
-    if n > isize::MAX as usize / size_of::<T>().max(1) {
-        return Err(Failure::Refused(format!(
-            "{what}: {n} elements is not a valid length"
-        )));
+    if ptr.is_null() || n > isize::MAX as usize / size_of::<T>().max(1) {
+        return Err(bad_array(ptr.is_null(), n, what));
     }
     // SAFETY: non-null, length checked against isize::MAX, writability by the caller's contract.
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
@@ -87,7 +73,25 @@ pub(crate) unsafe fn slice_mut<'a, T>(
 /// A non-null `ptr` points to a writable `T`.
 pub(crate) unsafe fn out<'a, T>(ptr: *mut T, what: &str) -> CallResult<&'a mut T> {
     // SAFETY: writability of a non-null pointer by the caller's contract.
-    unsafe { ptr.as_mut() }.ok_or_else(|| Failure::Refused(format!("{what} is a null pointer")))
+    unsafe { ptr.as_mut() }.ok_or_else(|| null_pointer(what))
+}
+
+/// Why [`slice`] or [`slice_mut`] refused a C array: a null pointer, or a length no array has.
+#[cold]
+#[inline(never)]
+fn bad_array(null: bool, n: usize, what: &str) -> Failure {
+    Failure::refused(if null {
+        format!("{what} is a null pointer for {n} elements")
+    } else {
+        format!("{what}: {n} elements is not a valid length")
+    })
+}
+
+/// Why [`out`] refused its pointer.
+#[cold]
+#[inline(never)]
+fn null_pointer(what: &str) -> Failure {
+    Failure::refused(format!("{what} is a null pointer"))
 }
 
 fn ok(result: CallResult) -> CallResult<sys::fmi2Status> {
@@ -273,13 +277,13 @@ pub unsafe fn set_debug_logging<M: Model>(
             let mut names = Vec::with_capacity(ptrs.len());
             for p in ptrs {
                 if p.is_null() {
-                    return Err(Failure::Refused("a category is a null pointer".into()));
+                    return Err(Failure::refused("a category is a null pointer".into()));
                 }
                 names.push(CStr::from_ptr(*p).to_str().unwrap_or("<not UTF-8>"));
             }
             inst.log
                 .set_debug(logging_on != 0, &names)
-                .map_err(|unknown| Failure::Refused(format!("unknown log category '{unknown}'")))?;
+                .map_err(|unknown| Failure::refused(format!("unknown log category '{unknown}'")))?;
             Ok(OK)
         })
     }
@@ -432,7 +436,7 @@ pub unsafe fn set_string<M: Model>(
             let mut strings = Vec::with_capacity(n);
             for p in ptrs {
                 if p.is_null() {
-                    return Err(Failure::Refused("a String value is a null pointer".into()));
+                    return Err(Failure::refused("a String value is a null pointer".into()));
                 }
                 strings.push(CStr::from_ptr(*p));
             }
@@ -532,7 +536,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
         call::<M>(c, "fmi2SerializeFMUstate", allowed::ANY, |inst| {
             let blob = inst.serialize_state(state.cast())?;
             if size < blob.len() {
-                return Err(Failure::Refused(format!(
+                return Err(Failure::refused(format!(
                     "buffer of {size} bytes is smaller than the serialized state of {} bytes",
                     blob.len()
                 )));
@@ -578,7 +582,7 @@ pub unsafe fn get_directional_derivative<M: Model>(c: sys::fmi2Component) -> sys
             "fmi2GetDirectionalDerivative",
             allowed::DIRECTIONAL,
             |_| {
-                Err(Failure::Refused(
+                Err(Failure::refused(
                     "directional derivatives are not provided by this FMU".into(),
                 ))
             },
@@ -598,7 +602,7 @@ pub unsafe fn set_real_input_derivatives<M: Model>(c: sys::fmi2Component) -> sys
             "fmi2SetRealInputDerivatives",
             allowed::INPUT_DERIVATIVES,
             |_| {
-                Err(Failure::Refused(
+                Err(Failure::refused(
                     "input derivatives are not supported (canInterpolateInputs=false)".into(),
                 ))
             },
@@ -618,7 +622,7 @@ pub unsafe fn get_real_output_derivatives<M: Model>(c: sys::fmi2Component) -> sy
             "fmi2GetRealOutputDerivatives",
             allowed::OUTPUT_DERIVATIVES,
             |_| {
-                Err(Failure::Refused(
+                Err(Failure::refused(
                     "output derivatives are not provided (maxOutputDerivativeOrder=0)".into(),
                 ))
             },

@@ -8,7 +8,7 @@ use std::ffi::c_void;
 use fmi_sys::{fmi2 as sys2, fmi3 as sys3};
 
 use crate::Model;
-use crate::instance::{CallResult, Failure, Instance, Mask, Phase};
+use crate::instance::{CallResult, Failure, Instance, Kind, Mask, Phase};
 use crate::logger::Level;
 use crate::panic::catch;
 
@@ -89,12 +89,10 @@ pub(crate) unsafe fn guard<G: Guarded>(
 #[cold]
 #[inline(never)]
 fn report<M: Model>(instance: &mut Instance<M>, function: &str, failure: Failure) -> Status {
-    match failure {
-        Failure::Refused(message) => instance.error(function, &message),
-        Failure::Model(message) => {
-            instance.error(function, &message);
-            instance.fail();
-        }
+    let (kind, message) = failure.into_parts();
+    instance.error(function, &message);
+    if kind == Kind::Model {
+        instance.fail();
     }
     ERROR
 }

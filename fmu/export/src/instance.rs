@@ -198,16 +198,44 @@ pub(crate) mod allowed {
 
 /// Why a call failed: a refused call changes nothing; a model failure leaves the instance in the
 /// error state.
+///
+/// Boxed, so that a [`CallResult<()>`] is one pointer and every `?` of a call's path passes it in
+/// a register: failures are rare, and their message is formatted anyway.
 #[derive(Debug)]
-pub(crate) enum Failure {
-    Refused(String),
-    Model(String),
+pub(crate) struct Failure(Box<(Kind, String)>);
+
+/// The two kinds of [`Failure`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Kind {
+    /// The call's arguments or timing: nothing changed.
+    Refused,
+    /// The model failed: the instance goes to the error state.
+    Model,
+}
+
+impl Failure {
+    /// A refused call, with its message.
+    #[cold]
+    pub(crate) fn refused(message: String) -> Failure {
+        Failure(Box::new((Kind::Refused, message)))
+    }
+
+    /// A failure of the model, with its message.
+    #[cold]
+    pub(crate) fn model(message: String) -> Failure {
+        Failure(Box::new((Kind::Model, message)))
+    }
+
+    /// The kind and the message.
+    pub(crate) fn into_parts(self) -> (Kind, String) {
+        *self.0
+    }
 }
 
 pub(crate) type CallResult<T = ()> = Result<T, Failure>;
 
 fn refuse<T>(message: String) -> CallResult<T> {
-    Err(Failure::Refused(message))
+    Err(Failure::refused(message))
 }
 
 /// Everything an FMU state snapshot holds: the layer's own state, all values, the model.
@@ -365,13 +393,13 @@ impl<M: Model> Instance<M> {
         if let Some(interface) = mask.only
             && interface != self.interface
         {
-            return Failure::Refused(format!(
+            return Failure::refused(format!(
                 "illegal call sequence: a {} function, but the instance was made for {}",
                 interface.name(),
                 self.interface.name()
             ));
         }
-        Failure::Refused(format!(
+        Failure::refused(format!(
             "illegal call sequence: not allowed in state {}",
             self.phase_name()
         ))
@@ -403,7 +431,7 @@ impl<M: Model> Instance<M> {
     #[cold]
     #[inline(never)]
     pub(crate) fn bad_reference(&self, vr: u32, ty: &str) -> Failure {
-        Failure::Refused(match M::INFO.variables.get(vr as usize) {
+        Failure::refused(match M::INFO.variables.get(vr as usize) {
             Some(var) => {
                 // "an Integer", "an Int32"; "a Real", "a UInt8".
                 let article = if ty.starts_with("Int") { "an" } else { "a" };
@@ -440,7 +468,7 @@ impl<M: Model> Instance<M> {
     #[cold]
     #[inline(never)]
     fn refusal(&self, var: &Variable, value: f64) -> Failure {
-        Failure::Refused(
+        Failure::refused(
             if !var.settable(self.phase.initialized(), self.continuous_time()) {
                 format!(
                     "variable {} ({}, {}) cannot be set in state {}",
@@ -477,10 +505,14 @@ impl<M: Model> Instance<M> {
 
     /// Brings outputs (and in Model Exchange the derivatives and event indicators) up to date
     /// before a get.
+    #[inline(always)]
     fn refresh(&mut self) -> CallResult {
-        if !self.stale {
-            return Ok(());
-        }
+        if self.stale { self.recompute() } else { Ok(()) }
+    }
+
+    /// [`Self::refresh`] when a set or a step happened since the outputs were last computed.
+    #[inline(never)]
+    fn recompute(&mut self) -> CallResult {
         let exchange = self.model_exchange();
         let result = match self.phase {
             Phase::InitializationMode => self.model.init_outputs(&mut self.values, self.time),
@@ -492,7 +524,7 @@ impl<M: Model> Instance<M> {
             }
             _ => Ok(()),
         };
-        result.map_err(|e| Failure::Model(e.message))?;
+        result.map_err(|e| Failure::model(e.message))?;
         // No NaN or infinity leaves the FMU with fmi2OK: a model driven out of its range (inputs
         // near f64::MAX, a state restored from foreign bytes) fails the call instead.
         let computed = match self.phase {
@@ -500,13 +532,11 @@ impl<M: Model> Instance<M> {
             Phase::EventMode | Phase::ContinuousTimeMode => exchange,
             _ => false,
         };
-        let calculated = if self.calculated_unchecked || self.phase == Phase::InitializationMode {
-            &self.calculated[..]
-        } else {
-            &[]
-        };
         if computed {
-            self.all_finite(self.computed.iter().chain(calculated))?;
+            self.all_finite(&self.computed)?;
+            if self.calculated_unchecked || self.phase == Phase::InitializationMode {
+                self.all_finite(&self.calculated)?;
+            }
         }
         self.calculated_unchecked &= !computed;
         self.stale = false;
@@ -515,9 +545,8 @@ impl<M: Model> Instance<M> {
 
     /// Fails, naming the first of `vrs` that the model left not finite.
     #[inline]
-    fn all_finite<'a>(&self, vrs: impl Iterator<Item = &'a u32>) -> CallResult {
-        let mut vrs = vrs;
-        match vrs.find(|&&vr| !self.values.real(vr).is_finite()) {
+    fn all_finite(&self, vrs: &[u32]) -> CallResult {
+        match vrs.iter().find(|&&vr| !self.values.real(vr).is_finite()) {
             Some(&vr) => Err(self.out_of_range(vr)),
             None => Ok(()),
         }
@@ -528,7 +557,7 @@ impl<M: Model> Instance<M> {
     #[inline(never)]
     fn out_of_range(&self, vr: u32) -> Failure {
         let name = M::INFO.variables.get(vr as usize).map_or("?", |v| v.name);
-        Failure::Model(format!(
+        Failure::model(format!(
             "{name} = {} is not finite: the model left its range",
             self.values.real(vr)
         ))
@@ -540,8 +569,9 @@ impl<M: Model> Instance<M> {
     #[inline(always)]
     fn check_references(&self, vrs: &[u32], ty: Type, extra: Option<u32>) -> CallResult {
         for &vr in vrs {
-            if Some(vr) != extra {
-                self.variable(vr, ty)?;
+            let known = self.access.get(vr as usize).is_some_and(|a| a.ty == ty);
+            if !known && Some(vr) != extra {
+                return Err(self.bad_reference(vr, self.type_name(ty)));
             }
         }
         Ok(())
@@ -588,7 +618,7 @@ impl<M: Model> Instance<M> {
         } else {
             "the instance cannot go on from it"
         };
-        Failure::Model(format!(
+        Failure::model(format!(
             "{name} = {} is not finite: {why}",
             self.values.real(vr)
         ))
@@ -704,11 +734,11 @@ impl<M: Model> Instance<M> {
     pub(crate) fn exit_initialization(&mut self) -> CallResult {
         self.model
             .exit_initialization(&mut self.values, &self.log)
-            .map_err(|e| Failure::Model(e.message))?;
+            .map_err(|e| Failure::model(e.message))?;
         self.phase = if self.model_exchange() {
             self.model
                 .enter_model_exchange(&mut self.values, &self.log)
-                .map_err(|e| Failure::Model(e.message))?;
+                .map_err(|e| Failure::model(e.message))?;
             Phase::EventMode
         } else {
             Phase::StepComplete
@@ -716,7 +746,7 @@ impl<M: Model> Instance<M> {
         // A calculated parameter the model left not finite fails the exit here: in Terminated,
         // where no refresh checks it again, a get would otherwise find it (found by a soak of
         // NdotsController: B20 = 1e300 gave paper_P4_eig = -inf).
-        self.all_finite(self.calculated.iter())?;
+        self.all_finite(&self.calculated)?;
         self.stale = true;
         self.calculated_unchecked = true;
         Ok(())
@@ -739,6 +769,34 @@ impl<M: Model> Instance<M> {
     }
 
     pub(crate) fn do_step(&mut self, t: f64, h: f64) -> CallResult {
+        // The usual step continues the last one and ends before any stop time: one test. Every
+        // other step takes the full checks, which accept it within a tolerance or refuse it; the
+        // usual one passes them all.
+        let end = t + h;
+        let usual = h > 0.0
+            && end.is_finite()
+            && (t - self.time).abs() <= time_tolerance(self.time, h)
+            && self.stop_time.is_none_or(|stop| end <= stop);
+        if !usual {
+            self.check_step(t, h)?;
+        }
+        // The model steps from outputs that are current at t (see `Model::do_step`).
+        self.time = t;
+        if M::STEP_READS_OUTPUTS {
+            self.refresh()?;
+        }
+        self.model
+            .do_step(&mut self.values, t, h)
+            .map_err(|e| Failure::model(e.message))?;
+        self.time = end;
+        self.stale = true;
+        Ok(())
+    }
+
+    /// Whether a step from `t` by `h` may be taken, when it is not the usual one.
+    #[cold]
+    #[inline(never)]
+    fn check_step(&self, t: f64, h: f64) -> CallResult {
         if !(h.is_finite() && h > 0.0) {
             return refuse(format!(
                 "communicationStepSize = {h} must be positive and finite"
@@ -763,16 +821,6 @@ impl<M: Model> Instance<M> {
                 "a step from {t} by {h} passes the stop time {stop}"
             ));
         }
-        // The model steps from outputs that are current at t (see `Model::do_step`).
-        self.time = t;
-        if M::STEP_READS_OUTPUTS {
-            self.refresh()?;
-        }
-        self.model
-            .do_step(&mut self.values, t, h)
-            .map_err(|e| Failure::Model(e.message))?;
-        self.time = t + h;
-        self.stale = true;
         Ok(())
     }
 
@@ -874,7 +922,7 @@ impl<M: Model> Instance<M> {
         let update = self
             .model
             .update_discrete_states(&mut self.values, self.time, &self.log)
-            .map_err(|e| Failure::Model(e.message))?;
+            .map_err(|e| Failure::model(e.message))?;
         self.stale = true;
         Ok(update)
     }
@@ -933,7 +981,7 @@ impl<M: Model> Instance<M> {
 
     /// An FMU state read back from bytes of `fmi2SerializeFMUstate`; refused with the reason.
     pub(crate) fn deserialize_state(&self, blob: &[u8]) -> CallResult<Snapshot<M>> {
-        Snapshot::deserialize(blob, self.hash).map_err(|e| Failure::Refused(e.to_string()))
+        Snapshot::deserialize(blob, self.hash).map_err(|e| Failure::refused(e.to_string()))
     }
 
     /// Frees an FMU state of this instance.
@@ -957,7 +1005,7 @@ impl<M: Model> Instance<M> {
         }
         self.model
             .adopt(&snapshot.model, &snapshot.values)
-            .map_err(|e| Failure::Refused(e.message))?;
+            .map_err(|e| Failure::refused(e.message))?;
         // A co-simulation state taken through FMI 3.0 in Event Mode is, in FMI 2.0's words, at a
         // communication point; Model Exchange's Event Mode is a state of FMI 2.0 too.
         self.phase = match (self.standard, self.interface, snapshot.phase) {

@@ -36,7 +36,7 @@ unsafe fn call<M: Model>(
 }
 
 fn refuse(message: impl Into<String>) -> CallResult {
-    Err(Failure::Refused(message.into()))
+    Err(Failure::refused(message.into()))
 }
 
 /// `fmi3GetVersion`.
@@ -87,7 +87,7 @@ unsafe fn instantiation_problem<M: Model>(
                 vrs.len(),
                 vrs[0]
             ),
-            Err(Failure::Refused(m) | Failure::Model(m)) => m,
+            Err(failure) => failure.into_parts().1,
         });
     }
     None
@@ -279,7 +279,7 @@ pub unsafe fn set_debug_logging<M: Model>(
             inst.inner
                 .log
                 .set_debug(logging_on != 0, &names)
-                .map_err(|unknown| Failure::Refused(format!("unknown log category '{unknown}'")))
+                .map_err(|unknown| Failure::refused(format!("unknown log category '{unknown}'")))
         })
     }
 }

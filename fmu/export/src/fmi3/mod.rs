@@ -164,7 +164,7 @@ impl<M: Model> Instance3<M> {
     #[inline]
     pub(crate) fn check_get(&self, n: usize) -> CallResult {
         if n > 0 && self.set_in_step_mode && self.inner.phase == Phase::StepComplete {
-            return Err(Failure::Refused(
+            return Err(Failure::refused(
                 "illegal call sequence: a get after a set in Step Mode needs fmi3DoStep in between \
                  (outputs that depend on inputs set now are read in Event Mode)"
                     .into(),
@@ -195,7 +195,7 @@ impl<M: Model> Instance3<M> {
             return Ok(());
         }
         if !self.event_mode_used {
-            return Err(Failure::Refused(
+            return Err(Failure::refused(
                 "the instance was made with eventModeUsed = false, so Event Mode may not be entered".into(),
             ));
         }
