@@ -393,6 +393,12 @@ fn bad_arguments_are_refused_with_a_message_and_change_nothing() {
             .max()
             .unwrap()
             + 100;
+        let time = fmu
+            .description
+            .variables
+            .iter()
+            .find(|v| v.causality == "independent")
+            .unwrap();
         let mut x = [0.0f64; 2];
         let vrs = [output.vr, output.vr];
         let mut i = 0i32;
@@ -439,6 +445,11 @@ fn bad_arguments_are_refused_with_a_message_and_change_nothing() {
                     "output set",
                     (api.set_float64)(c, &output.vr, 1, &1.0, 1),
                     "cannot be set",
+                ),
+                (
+                    "independent variable set",
+                    (api.set_float64)(c, &time.vr, 1, &0.5, 1),
+                    "time is the independent variable",
                 ),
                 (
                     "null FMU state",

@@ -458,6 +458,12 @@ impl<M: Model> Instance<M> {
     #[cold]
     #[inline(never)]
     fn set_refusal(&self, vr: u32, ty: Type, value: f64) -> Failure {
+        if self.standard == Standard::Fmi3
+            && ty == Type::Real
+            && let Some(message) = crate::fmi3::time_set_refusal(M::INFO, vr)
+        {
+            return Failure::refused(message);
+        }
         match self.variable(vr, ty) {
             Ok(var) => self.refusal(var, value),
             Err(failure) => failure,

@@ -9,7 +9,7 @@ use std::ffi::{CStr, c_char, c_void};
 
 use fmi_sys::fmi3 as sys;
 
-use super::xml::{TIME, time_vr};
+use super::xml::time_vr;
 use super::{Instance3, allowed};
 use crate::Model;
 use crate::boundary::{out, slice, slice_mut};
@@ -494,11 +494,8 @@ pub unsafe fn set_float64<M: Model>(
             scalar_values(n_vr, n_values)?;
             let vrs = slice(vr, n_vr, "valueReferences")?;
             let values = slice(value, n_values, "values")?;
-            if vrs.contains(&time_vr(M::INFO)) {
-                return refuse(format!(
-                    "{TIME} is the independent variable: only fmi3DoStep and fmi3SetTime advance it"
-                ));
-            }
+            // `time` has no row in the access table, so the checks refuse it, with its own
+            // message.
             inst.inner.set_reals(vrs, values)?;
             inst.after_set(n_vr);
             Ok(())

@@ -30,6 +30,17 @@ use crate::instance::{CallResult, Failure, Instance, Interface, Phase, Standard}
 use crate::logger::Log;
 use crate::variables::Type;
 
+/// Why a set names the value reference `vr` of a model described by `info`, if it is FMI 3.0's
+/// independent variable `time`, which only a step or `fmi3SetTime` moves.
+pub(crate) fn time_set_refusal(info: &crate::ModelInfo, vr: u32) -> Option<String> {
+    (vr == xml::time_vr(info)).then(|| {
+        format!(
+            "{} is the independent variable: only fmi3DoStep and fmi3SetTime advance it",
+            xml::TIME
+        )
+    })
+}
+
 /// FMI 3.0's name of a state, for messages.
 pub(crate) fn state_name(phase: Phase) -> &'static str {
     match phase {
