@@ -234,6 +234,11 @@ impl Description3 {
     pub fn variable(&self, name: &str) -> Option<&Variable3> {
         self.variables.iter().find(|v| v.name == name)
     }
+
+    /// The first variable of this causality (`"input"`, `"output"`, `"independent"`, ...).
+    pub fn first_of(&self, causality: &str) -> Option<&Variable3> {
+        self.variables.iter().find(|v| v.causality == causality)
+    }
 }
 
 /// `target/fmu3`, where the packager writes the FMI 3.0 FMUs.

@@ -164,13 +164,7 @@ fn calls() -> Vec<(&'static str, &'static [S], Call)> {
             unsafe { (api.set_debug_logging)(c, true, 0, null()) }
         }),
         ("fmi3GetFloat64", GET, |i, _, _| {
-            let vr = i
-                .fmu
-                .description
-                .variables
-                .iter()
-                .find(|v| v.causality == "output")
-                .map_or(0, |v| v.vr);
+            let vr = i.fmu.description.first_of("output").map_or(0, |v| v.vr);
             i.get_real(vr).err().unwrap_or(OK3)
         }),
         ("fmi3GetInt32", GET, |i, _, _| {
@@ -343,20 +337,10 @@ fn every_function_in_every_state_follows_the_fmi3_state_machine() {
 #[test]
 fn a_get_after_a_set_in_step_mode_waits_for_do_step_and_event_mode_allows_it() {
     for fmu in &all_fmus3() {
-        let Some(input) = fmu
-            .description
-            .variables
-            .iter()
-            .find(|v| v.causality == "input")
-        else {
+        let Some(input) = fmu.description.first_of("input") else {
             continue;
         };
-        let output = fmu
-            .description
-            .variables
-            .iter()
-            .find(|v| v.causality == "output")
-            .unwrap();
+        let output = fmu.description.first_of("output").unwrap();
         let (inst, _) = instance_in(fmu, StepMode).unwrap();
         let start = inst.get_real(input.vr).unwrap();
         assert_eq!(inst.set_reals(&[input.vr], &[start]), OK3);
@@ -379,12 +363,7 @@ fn bad_arguments_are_refused_with_a_message_and_change_nothing() {
     for fmu in &all_fmus3() {
         let (inst, _) = instance_in(fmu, StepMode).unwrap();
         let (api, c) = (&fmu.api, inst.raw());
-        let output = fmu
-            .description
-            .variables
-            .iter()
-            .find(|v| v.causality == "output")
-            .unwrap();
+        let output = fmu.description.first_of("output").unwrap();
         let unknown = fmu
             .description
             .variables
@@ -393,12 +372,7 @@ fn bad_arguments_are_refused_with_a_message_and_change_nothing() {
             .max()
             .unwrap()
             + 100;
-        let time = fmu
-            .description
-            .variables
-            .iter()
-            .find(|v| v.causality == "independent")
-            .unwrap();
+        let time = fmu.description.first_of("independent").unwrap();
         let mut x = [0.0f64; 2];
         let vrs = [output.vr, output.vr];
         let mut i = 0i32;
@@ -952,13 +926,7 @@ fn random_call(inst: &Instance3<'_>, saved: &State3, m: &Model, h: f64, name: &s
         "terminate" => inst.terminate(),
         "reset" => inst.reset(),
         "get" => {
-            let vr = inst
-                .fmu
-                .description
-                .variables
-                .iter()
-                .find(|v| v.causality == "output")
-                .map_or(0, |v| v.vr);
+            let vr = inst.fmu.description.first_of("output").map_or(0, |v| v.vr);
             inst.get_real(vr).err().unwrap_or(OK3)
         }
         "getstate" => match inst.get_state() {
