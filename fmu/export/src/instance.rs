@@ -775,16 +775,8 @@ impl<M: Model> Instance<M> {
     }
 
     pub(crate) fn do_step(&mut self, t: f64, h: f64) -> CallResult {
-        // The usual step continues the last one and ends before any stop time: one test. Every
-        // other step takes the full checks, which accept it within a tolerance or refuse it; the
-        // usual one passes them all.
-        let end = t + h;
-        let usual = h > 0.0
-            && end.is_finite()
-            && (t - self.time).abs() <= time_tolerance(self.time, h)
-            && self.stop_time.is_none_or(|stop| end <= stop);
-        if !usual {
-            self.check_step(t, h)?;
+        if !self.takes_step(t, h) {
+            return Err(self.step_refusal(t, h));
         }
         // The model steps from outputs that are current at t (see `Model::do_step`).
         self.time = t;
@@ -794,40 +786,48 @@ impl<M: Model> Instance<M> {
         self.model
             .do_step(&mut self.values, t, h)
             .map_err(|e| Failure::model(e.message))?;
-        self.time = end;
+        self.time = t + h;
         self.stale = true;
         Ok(())
     }
 
-    /// Whether a step from `t` by `h` may be taken, when it is not the usual one.
+    /// Whether a step from `t` by `h` may be taken: positive, continuing the last step within the
+    /// drift tolerance, ending at a finite time no later than the stop time (within its
+    /// tolerance). A finite end implies a finite `t` and `h`, and NaN fails every comparison.
+    #[inline]
+    fn takes_step(&self, t: f64, h: f64) -> bool {
+        let end = t + h;
+        h > 0.0
+            && end.is_finite()
+            && (t - self.time).abs() <= time_tolerance(self.time, h)
+            && self
+                .stop_time
+                .is_none_or(|stop| end <= stop + time_tolerance(stop, h))
+    }
+
+    /// Why [`Self::takes_step`] refused a step from `t` by `h`.
     #[cold]
     #[inline(never)]
-    fn check_step(&self, t: f64, h: f64) -> CallResult {
-        if !(h.is_finite() && h > 0.0) {
-            return refuse(format!(
-                "communicationStepSize = {h} must be positive and finite"
-            ));
-        }
-        if !t.is_finite() || (t - self.time).abs() > time_tolerance(self.time, h) {
-            return refuse(format!(
+    fn step_refusal(&self, t: f64, h: f64) -> Failure {
+        Failure::refused(if !(h.is_finite() && h > 0.0) {
+            format!("communicationStepSize = {h} must be positive and finite")
+        } else if !t.is_finite() || (t - self.time).abs() > time_tolerance(self.time, h) {
+            format!(
                 "currentCommunicationPoint = {t} does not continue the last step, which ended at {}",
                 self.time
-            ));
-        }
-        if !(t + h).is_finite() {
-            return refuse(format!(
+            )
+        } else if !(t + h).is_finite() {
+            format!(
                 "a step from {t} by {h} ends at {}, which is not finite",
                 t + h
-            ));
-        }
-        if let Some(stop) = self.stop_time
-            && t + h > stop + time_tolerance(stop, h)
-        {
-            return refuse(format!(
-                "a step from {t} by {h} passes the stop time {stop}"
-            ));
-        }
-        Ok(())
+            )
+        } else {
+            // Only the stop time is left: the step ends after it.
+            format!(
+                "a step from {t} by {h} passes the stop time {}",
+                self.stop_time.unwrap_or(f64::NAN)
+            )
+        })
     }
 
     pub(crate) fn time(&self) -> f64 {
